@@ -1,0 +1,3 @@
+from cartilage_contact.cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,156 @@
+"""gmsh geometries of cartilage layers, built on rank 0 and distributed by DOLFINx.
+
+Lengths in mm. Every geometry names its physical groups; a `TaggedMesh` carries the DOLFINx mesh, its cell
+and facet tags, and the map from group names to tag values, so scenes refer to boundaries by name.
+"""
+
+from dataclasses import dataclass, field
+
+import gmsh
+import numpy as np
+from mpi4py import MPI
+
+from cartilage_contact.compat import model_to_mesh
+
+
+@dataclass
+class TaggedMesh:
+    mesh: object
+    cell_tags: object
+    facet_tags: object
+    regions: dict = field(default_factory=dict)     # cell group name -> tag
+    boundaries: dict = field(default_factory=dict)  # facet group name -> tag
+
+    def facets(self, name):
+        """Local indices of the facets of the named boundary group."""
+        if name not in self.boundaries:
+            raise KeyError(f"no boundary named {name!r}; this mesh has {sorted(self.boundaries)}")
+        return self.facet_tags.find(self.boundaries[name])
+
+    def cells(self, name):
+        if name not in self.regions:
+            raise KeyError(f"no region named {name!r}; this mesh has {sorted(self.regions)}")
+        return self.cell_tags.find(self.regions[name])
+
+
+CELL_TYPES = ("quadrilateral", "triangle", "hexahedron", "tetrahedron")
+
+
+def _start_gmsh(name):
+    if not gmsh.isInitialized():
+        gmsh.initialize()
+    gmsh.option.setNumber("General.Terminal", 0)
+    gmsh.clear()
+    gmsh.model.add(name)
+
+
+def _physical_names():
+    """{dim: {name: tag}} of the current gmsh model (rank 0 only)."""
+    names = {}
+    for dim, tag in gmsh.model.getPhysicalGroups():
+        names.setdefault(dim, {})[gmsh.model.getPhysicalName(dim, tag)] = tag
+    return names
+
+
+def _to_dolfinx(comm, gdim):
+    """Distribute the gmsh model of rank 0 and broadcast its group names."""
+    names = _physical_names() if comm.rank == 0 else None
+    names = comm.bcast(names, root=0)
+    msh, ct, ft = model_to_mesh(gmsh.model, comm, 0, gdim)
+    if comm.rank == 0:
+        gmsh.clear()
+    return TaggedMesh(msh, ct, ft, names.get(gdim, {}), names.get(gdim - 1, {}))
+
+
+def _check_positive(**values):
+    for key, v in values.items():
+        if not (np.isfinite(v) and v > 0):
+            raise ValueError(f"{key} must be a positive number (got {v!r})")
+
+
+def layer(comm=MPI.COMM_WORLD, width=1.0, thickness=1.0, nx=4, ny=8, cell_type="quadrilateral",
+          grading=1.0, origin=(0.0, 0.0), region="cartilage"):
+    """A 2D layer [x0, x0+width] x [y0, y0+thickness] (mm) with structured nx x ny cells.
+
+    Boundaries: "bottom" (bone side, y = y0), "top" (articular surface), "left", "right".
+    grading > 1 makes the cells near the top thinner by that ratio per cell (gmsh progression).
+    """
+    _check_positive(width=width, thickness=thickness, nx=nx, ny=ny, grading=grading)
+    if cell_type not in ("quadrilateral", "triangle"):
+        raise ValueError(f"a 2D layer has cell_type 'quadrilateral' or 'triangle' (got {cell_type!r})")
+    if comm.rank == 0:
+        _start_gmsh("layer")
+        x0, y0 = origin
+        g = gmsh.model.geo
+        p = [g.addPoint(x0, y0, 0), g.addPoint(x0 + width, y0, 0),
+             g.addPoint(x0 + width, y0 + thickness, 0), g.addPoint(x0, y0 + thickness, 0)]
+        bottom, right = g.addLine(p[0], p[1]), g.addLine(p[1], p[2])
+        top, left = g.addLine(p[2], p[3]), g.addLine(p[3], p[0])
+        s = g.addPlaneSurface([g.addCurveLoop([bottom, right, top, left])])
+        g.mesh.setTransfiniteCurve(bottom, int(nx) + 1)
+        g.mesh.setTransfiniteCurve(top, int(nx) + 1)
+        # right runs bottom->top, left top->bottom: the progressions are reciprocal
+        g.mesh.setTransfiniteCurve(right, int(ny) + 1, "Progression", 1.0 / grading)
+        g.mesh.setTransfiniteCurve(left, int(ny) + 1, "Progression", grading)
+        g.mesh.setTransfiniteSurface(s)
+        if cell_type == "quadrilateral":
+            g.mesh.setRecombine(2, s)
+        g.synchronize()
+        for name, tag, ent in (("bottom", 1, bottom), ("top", 2, top), ("left", 3, left), ("right", 4, right)):
+            gmsh.model.addPhysicalGroup(1, [ent], tag, name=name)
+        gmsh.model.addPhysicalGroup(2, [s], 1, name=region)
+        gmsh.model.mesh.generate(2)
+    return _to_dolfinx(comm, 2)
+
+
+def slab(comm=MPI.COMM_WORLD, size=(1.0, 1.0, 1.0), cells=(2, 2, 8), cell_type="hexahedron",
+         origin=(0.0, 0.0, 0.0), region="cartilage"):
+    """A 3D layer: box of size (lx, ly, thickness) in mm, structured cells.
+
+    Boundaries: "bottom" (z = z0), "top", "x0", "x1", "y0", "y1".
+    """
+    _check_positive(lx=size[0], ly=size[1], thickness=size[2], nx=cells[0], ny=cells[1], nz=cells[2])
+    if cell_type not in ("hexahedron", "tetrahedron"):
+        raise ValueError(f"a 3D slab has cell_type 'hexahedron' or 'tetrahedron' (got {cell_type!r})")
+    if comm.rank == 0:
+        _start_gmsh("slab")
+        g = gmsh.model.geo
+        x0, y0, z0 = origin
+        lx, ly, lz = size
+        p = [g.addPoint(x0, y0, z0), g.addPoint(x0 + lx, y0, z0),
+             g.addPoint(x0 + lx, y0 + ly, z0), g.addPoint(x0, y0 + ly, z0)]
+        lines = [g.addLine(p[i], p[(i + 1) % 4]) for i in range(4)]
+        base = g.addPlaneSurface([g.addCurveLoop(lines)])
+        for ln, n in zip(lines, (cells[0], cells[1], cells[0], cells[1])):
+            g.mesh.setTransfiniteCurve(ln, int(n) + 1)
+        g.mesh.setTransfiniteSurface(base)
+        if cell_type == "hexahedron":
+            g.mesh.setRecombine(2, base)
+        ext = g.extrude([(2, base)], 0, 0, lz, numElements=[int(cells[2])],
+                        recombine=cell_type == "hexahedron")
+        g.synchronize()
+        # extrude returns [top, volume, side(line0), side(line1), side(line2), side(line3)]
+        top, vol = ext[0][1], ext[1][1]
+        sides = [e[1] for e in ext[2:6]]
+        groups = (("bottom", [base]), ("top", [top]), ("y0", [sides[0]]), ("x1", [sides[1]]),
+                  ("y1", [sides[2]]), ("x0", [sides[3]]))
+        for tag, (name, ents) in enumerate(groups, start=1):
+            gmsh.model.addPhysicalGroup(2, ents, tag, name=name)
+        gmsh.model.addPhysicalGroup(3, [vol], 1, name=region)
+        gmsh.model.mesh.generate(3)
+    return _to_dolfinx(comm, 3)
+
+
+def from_file(path, comm=MPI.COMM_WORLD, gdim=None):
+    """A gmsh .msh file with physical groups (names used as region/boundary names)."""
+    import os
+
+    if not os.path.isfile(path):
+        raise FileNotFoundError(f"mesh file {path!r} not found; give a path relative to the scene file")
+    if comm.rank == 0:
+        _start_gmsh("file")
+        gmsh.merge(str(path))
+        if gdim is None:
+            gdim = max(d for d, _ in gmsh.model.getEntities())
+    gdim = comm.bcast(gdim, root=0)
+    return _to_dolfinx(comm, gdim)

@@ -1,0 +1,23 @@
+import os
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+TOP = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def run_mpi(args, n=2, timeout=600):
+    """Run `python3 args...` under mpirun -n n from the checkout; returns stdout (fails the test on error)."""
+    if shutil.which("mpirun") is None:
+        pytest.fail("mpirun not found: the environment lacks openmpi-bin (scripts/packages.txt)")
+    cmd = ["mpirun", "-n", str(n), sys.executable, *args]
+    r = subprocess.run(cmd, cwd=TOP, capture_output=True, text=True, timeout=timeout)
+    assert r.returncode == 0, f"{' '.join(cmd)} failed:\n{r.stdout}\n{r.stderr}"
+    return r.stdout
+
+
+@pytest.fixture
+def mpi():
+    return run_mpi
