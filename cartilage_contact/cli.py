@@ -21,6 +21,14 @@ def cmd_demo(args):
     return 0
 
 
+def cmd_run(args):
+    from mpi4py import MPI
+
+    from cartilage_contact.run import run_file
+
+    return run_file(args.scene, args.out, MPI.COMM_WORLD)
+
+
 def build_parser():
     p = argparse.ArgumentParser(prog="cartilage-contact",
                                 description="Biphasic cartilage contact on FEniCSx (units: mm, N, MPa, s)")
@@ -28,6 +36,10 @@ def build_parser():
     d = sub.add_parser("demo", help="run the main demo (demos/main_demo.py)")
     d.add_argument("rest", nargs=argparse.REMAINDER, help="arguments for the demo, e.g. --out DIR")
     d.set_defaults(func=cmd_demo)
+    r = sub.add_parser("run", help="run a scene file (TOML); writes summary.json, history.csv, fields")
+    r.add_argument("scene", help="the scene file, e.g. demos/confined_creep.toml")
+    r.add_argument("--out", required=True, help="output folder (created)")
+    r.set_defaults(func=cmd_run)
     return p
 
 

@@ -22,10 +22,11 @@ class TaggedMesh:
     boundaries: dict = field(default_factory=dict)  # facet group name -> tag
 
     def facets(self, name):
-        """Local indices of the facets of the named boundary group."""
+        """Local indices of the facets of the named boundary group (a group may be a union of tags)."""
         if name not in self.boundaries:
             raise KeyError(f"no boundary named {name!r}; this mesh has {sorted(self.boundaries)}")
-        return self.facet_tags.find(self.boundaries[name])
+        tags = np.atleast_1d(self.boundaries[name])
+        return np.unique(np.concatenate([self.facet_tags.find(int(t)) for t in tags]))
 
     def cells(self, name):
         if name not in self.regions:
@@ -69,13 +70,20 @@ def _check_positive(**values):
 
 
 def layer(comm=MPI.COMM_WORLD, width=1.0, thickness=1.0, nx=4, ny=8, cell_type="quadrilateral",
-          grading=1.0, origin=(0.0, 0.0), region="cartilage"):
+          grading=1.0, origin=(0.0, 0.0), region="cartilage", load_width=None):
     """A 2D layer [x0, x0+width] x [y0, y0+thickness] (mm) with structured nx x ny cells.
 
-    Boundaries: "bottom" (bone side, y = y0), "top" (articular surface), "left", "right".
+    Boundaries: "bottom" (bone side, y = y0), "top" (articular surface), "left", "right"; with load_width = a
+    (mm) the top is also split into "top_load" (x0 <= x <= x0 + a, a whole number of cells) and "top_free".
     grading > 1 makes the cells near the top thinner by that ratio per cell (gmsh progression).
     """
     _check_positive(width=width, thickness=thickness, nx=nx, ny=ny, grading=grading)
+    n_load = None
+    if load_width is not None:
+        n_load = int(round(nx * load_width / width))
+        if not 0 < n_load < nx:
+            raise ValueError(f"load_width = {load_width} mm must cover at least one and not all of the {nx} "
+                             f"cells across the {width} mm width")
     if cell_type not in ("quadrilateral", "triangle"):
         raise ValueError(f"a 2D layer has cell_type 'quadrilateral' or 'triangle' (got {cell_type!r})")
     if comm.rank == 0:
@@ -85,22 +93,34 @@ def layer(comm=MPI.COMM_WORLD, width=1.0, thickness=1.0, nx=4, ny=8, cell_type="
         p = [g.addPoint(x0, y0, 0), g.addPoint(x0 + width, y0, 0),
              g.addPoint(x0 + width, y0 + thickness, 0), g.addPoint(x0, y0 + thickness, 0)]
         bottom, right = g.addLine(p[0], p[1]), g.addLine(p[1], p[2])
-        top, left = g.addLine(p[2], p[3]), g.addLine(p[3], p[0])
-        s = g.addPlaneSurface([g.addCurveLoop([bottom, right, top, left])])
+        if n_load is None:
+            tops = [g.addLine(p[2], p[3])]
+            g.mesh.setTransfiniteCurve(tops[0], int(nx) + 1)
+        else:
+            pm = g.addPoint(x0 + width * n_load / nx, y0 + thickness, 0)
+            tops = [g.addLine(p[2], pm), g.addLine(pm, p[3])]     # free part, loaded part
+            g.mesh.setTransfiniteCurve(tops[0], int(nx) - n_load + 1)
+            g.mesh.setTransfiniteCurve(tops[1], n_load + 1)
+        left = g.addLine(p[3], p[0])
+        s = g.addPlaneSurface([g.addCurveLoop([bottom, right, *tops, left])])
         g.mesh.setTransfiniteCurve(bottom, int(nx) + 1)
-        g.mesh.setTransfiniteCurve(top, int(nx) + 1)
         # right runs bottom->top, left top->bottom: the progressions are reciprocal
         g.mesh.setTransfiniteCurve(right, int(ny) + 1, "Progression", 1.0 / grading)
         g.mesh.setTransfiniteCurve(left, int(ny) + 1, "Progression", grading)
-        g.mesh.setTransfiniteSurface(s)
+        g.mesh.setTransfiniteSurface(s, cornerTags=p)
         if cell_type == "quadrilateral":
             g.mesh.setRecombine(2, s)
         g.synchronize()
-        for name, tag, ent in (("bottom", 1, bottom), ("top", 2, top), ("left", 3, left), ("right", 4, right)):
+        groups = [("bottom", 1, bottom), ("left", 3, left), ("right", 4, right)]
+        groups += [("top", 2, tops[0])] if n_load is None else [("top_free", 5, tops[0]), ("top_load", 6, tops[1])]
+        for name, tag, ent in groups:
             gmsh.model.addPhysicalGroup(1, [ent], tag, name=name)
         gmsh.model.addPhysicalGroup(2, [s], 1, name=region)
         gmsh.model.mesh.generate(2)
-    return _to_dolfinx(comm, 2)
+    tm = _to_dolfinx(comm, 2)
+    if n_load is not None:
+        tm.boundaries["top"] = (5, 6)
+    return tm
 
 
 def slab(comm=MPI.COMM_WORLD, size=(1.0, 1.0, 1.0), cells=(2, 2, 8), cell_type="hexahedron",

@@ -1,0 +1,257 @@
+"""From a validated scene to the discrete model: mesh, spaces, boundary conditions, forms, the SNES system.
+
+Everything time dependent (prescribed displacements, loads, fluid pressures, the step size) is a
+`fem.Constant` updated by `set_time`, so no form is recompiled during a run.
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import ufl
+from dolfinx import fem, la
+from dolfinx import mesh as dmesh
+from mpi4py import MPI
+
+from cartilage_contact import geometry, physics, scene as scenes
+from cartilage_contact.solver import BlockSystem, Timers
+
+MECHANICAL = ("bone", "fixed", "symmetry", "displacement", "traction", "pressure")
+
+
+def build_mesh(sc, comm=MPI.COMM_WORLD):
+    m = sc["mesh"]
+    if m["generator"] == "layer":
+        return geometry.layer(comm, width=m["width"], thickness=m["thickness"], nx=m["nx"], ny=m["ny"],
+                              cell_type=m["cell_type"], grading=m["grading"], load_width=m.get("load_width"))
+    if m["generator"] == "slab":
+        lx, ly = m["size"]
+        return geometry.slab(comm, size=(lx, ly, m["thickness"]), cells=tuple(m["cells"]),
+                             cell_type=m["cell_type"])
+    return geometry.from_file(m["file"], comm)
+
+
+def boundary_axis(tm, name):
+    """The coordinate axis a named boundary is normal to, or None if it is not axis-aligned (all ranks)."""
+    msh = tm.mesh
+    fdim = msh.topology.dim - 1
+    facets = tm.facets(name)
+    axes = set()
+    if len(facets):
+        msh.topology.create_connectivity(fdim, msh.topology.dim)
+        x = msh.geometry.x[dmesh.entities_to_geometry(msh, fdim, facets)][..., :msh.geometry.dim]
+        if msh.geometry.dim == 2:
+            t = x[:, 1] - x[:, 0]
+            n = np.stack([-t[:, 1], t[:, 0]], axis=1)
+        else:
+            n = np.cross(x[:, 1] - x[:, 0], x[:, 2] - x[:, 0])
+        n /= np.linalg.norm(n, axis=1)[:, None]
+        for row in np.abs(n):
+            i = int(np.argmax(row))
+            axes.add(i if row[i] > 1 - 1e-10 else -1)
+    axes = set().union(*msh.comm.allgather(axes))
+    return axes.pop() if len(axes) == 1 and -1 not in axes else None
+
+
+@dataclass
+class TimeValue:
+    """A Constant that equals base * amplitude(t)."""
+    constant: fem.Constant
+    base: np.ndarray
+    amplitude: object
+
+    def update(self, t):
+        self.constant.value = self.base * self.amplitude(t)
+
+
+@dataclass
+class Model:
+    scene: dict
+    tm: geometry.TaggedMesh
+    spaces: physics.Spaces
+    state: physics.BulkState
+    bcs: list
+    timed: list
+    system: BlockSystem
+    reaction_form: object
+    tracked: dict = field(default_factory=dict)   # boundary name -> {"area", "u_forms", "dofs"}
+    timers: Timers = field(default_factory=Timers)
+
+    @property
+    def comm(self):
+        return self.tm.mesh.comm
+
+    def set_time(self, t, dt):
+        self.state.dt.value = dt
+        self.system.matrix_key = float(dt)
+        for tv in self.timed:
+            tv.update(t)
+
+    def num_dofs(self):
+        return {n: S.dofmap.index_map.size_global * S.dofmap.index_map_bs
+                for n, S in (("u", self.spaces.V), ("W", self.spaces.W), ("p", self.spaces.Q))}
+
+
+def _ds(tm):
+    return ufl.Measure("ds", domain=tm.mesh, subdomain_data=tm.facet_tags)
+
+
+def _zero_w_normal(tm, spaces, name, facets):
+    """BC W.N = 0 on a boundary (H(div): the facet dofs; Lagrange W: the normal component, axis-aligned)."""
+    fdim = tm.mesh.topology.dim - 1
+    W = spaces.W
+    if spaces.w_is_hdiv:
+        # RT elements have a vector value shape: the zero is a Function, not a scalar
+        return [fem.dirichletbc(fem.Function(W), fem.locate_dofs_topological(W, fdim, facets))]
+    axis = boundary_axis(tm, name)
+    if axis is None:
+        raise scenes.SceneError(f"boundary {name!r}: W.N = 0 with elements = 'paper' (Lagrange W) needs an "
+                                "axis-aligned boundary; use elements = 'stable' for curved or oblique ones")
+    return [fem.dirichletbc(np.float64(0.0), fem.locate_dofs_topological(W.sub(axis), fdim, facets), W.sub(axis))]
+
+
+def _zero_u_normal(tm, spaces, name, facets):
+    axis = boundary_axis(tm, name)
+    if axis is None:
+        raise scenes.SceneError(f"boundary {name!r}: type = 'symmetry' needs a plane boundary normal to a "
+                                "coordinate axis")
+    fdim = tm.mesh.topology.dim - 1
+    V = spaces.V
+    return [fem.dirichletbc(np.float64(0.0), fem.locate_dofs_topological(V.sub(axis), fdim, facets), V.sub(axis))]
+
+
+def _boundary_conditions(sc, tm, spaces, state):
+    """Dirichlet BCs, load terms and fluid-pressure terms of the scene's [[boundary]] entries."""
+    msh = tm.mesh
+    gdim = msh.geometry.dim
+    fdim = msh.topology.dim - 1
+    ds = _ds(tm)
+    V = spaces.V
+    bcs, timed, loads, fluid = [], [], [], []
+    for entry in sc.get("boundary", []):
+        name, kind = entry["name"], entry["type"]
+        if name not in tm.boundaries:
+            raise scenes.SceneError(f"boundary name {name!r} is not a facet group of the mesh; "
+                                    f"the mesh has {sorted(tm.boundaries)}")
+        facets = tm.facets(name)
+        amp = scenes.amplitude_function(entry)
+        if kind in ("bone", "fixed"):
+            dofs = fem.locate_dofs_topological(V, fdim, facets)
+            bcs.append(fem.dirichletbc(np.zeros(gdim), dofs, V))
+        if kind == "bone" and not spaces.w_is_hdiv:   # Lagrange W: no flux at all at the bone (method.md)
+            bcs.append(fem.dirichletbc(np.zeros(gdim), fem.locate_dofs_topological(spaces.W, fdim, facets),
+                                       spaces.W))
+        elif kind in ("bone", "symmetry", "impermeable"):
+            bcs += _zero_w_normal(tm, spaces, name, facets)
+        if kind == "symmetry":
+            bcs += _zero_u_normal(tm, spaces, name, facets)
+        elif kind == "displacement":
+            values = entry["value"]
+            if len(values) != gdim:
+                raise scenes.SceneError(f"boundary {name!r}: value has {len(values)} components; this mesh is "
+                                        f"{gdim}D: give {gdim} (a number in mm or \"free\" each)")
+            for i, v in enumerate(values):
+                if v == "free":
+                    continue
+                c = fem.Constant(msh, 0.0)
+                timed.append(TimeValue(c, np.float64(v), amp))
+                dofs = fem.locate_dofs_topological(V.sub(i), fdim, facets)
+                bcs.append(fem.dirichletbc(c, dofs, V.sub(i)))
+        elif kind == "traction":
+            if len(entry["value"]) != gdim:
+                raise scenes.SceneError(f"boundary {name!r}: traction value needs {gdim} components (MPa)")
+            c = fem.Constant(msh, np.zeros(gdim))
+            timed.append(TimeValue(c, np.asarray(entry["value"], dtype=np.float64), amp))
+            loads.append((ds(tm.boundaries[name]), "traction", c))
+        elif kind == "pressure":
+            c = fem.Constant(msh, 0.0)
+            timed.append(TimeValue(c, np.float64(entry["value"]), amp))
+            loads.append((ds(tm.boundaries[name]), "pressure", c))
+        elif kind == "fluid_pressure":
+            c = fem.Constant(msh, 0.0)
+            timed.append(TimeValue(c, np.float64(entry["value"]), amp))
+            fluid.append((ds(tm.boundaries[name]), c))
+    return bcs, timed, loads, fluid
+
+
+def _bodies(sc, tm):
+    dx = ufl.Measure("dx", domain=tm.mesh, subdomain_data=tm.cell_tags)
+    small = sc["formulation"]["kinematics"] == "small_strain"
+    out = []
+    for region, body in sc["bodies"].items():
+        if region not in tm.regions:
+            raise scenes.SceneError(f"bodies.{region}: no cell group {region!r} in the mesh; "
+                                    f"the mesh has {sorted(tm.regions)}")
+        solid, perm = body["solid"], body["permeability"]
+        if not small and solid["model"] == "linear_elastic":
+            raise scenes.SceneError(f"bodies.{region}.solid.model = 'linear_elastic' needs formulation.kinematics "
+                                    "= 'small_strain'; for large deformation use 'saint_venant_kirchhoff' "
+                                    "or 'neo_hookean'")
+        if small and perm["model"] != "constant":
+            raise scenes.SceneError(f"bodies.{region}.permeability.model = {perm['model']!r} is strain dependent "
+                                    "and needs formulation.kinematics = 'large'")
+        out.append((dx(tm.regions[region]), solid, perm))
+    covered = sum(tm.mesh.comm.allreduce(len(tm.cells(r))) for r in sc["bodies"])
+    total = tm.mesh.topology.index_map(tm.mesh.topology.dim).size_global
+    if covered != total:
+        raise scenes.SceneError(f"bodies cover {covered} of the mesh's {total} cells; give a [bodies.<region>] "
+                                f"table for each of {sorted(tm.regions)}")
+    return out
+
+
+def _tracking(sc, tm, spaces, state):
+    ds = _ds(tm)
+    fdim = tm.mesh.topology.dim - 1
+    gdim = tm.mesh.geometry.dim
+    V = spaces.V
+    nowned = V.dofmap.index_map.size_local * V.dofmap.index_map_bs
+    out = {}
+    for name in sc["output"]["boundaries"]:
+        if name not in tm.boundaries:
+            raise scenes.SceneError(f"output.boundaries: {name!r} is not a facet group of the mesh; "
+                                    f"the mesh has {sorted(tm.boundaries)}")
+        m = ds(tm.boundaries[name])
+        area = tm.mesh.comm.allreduce(fem.assemble_scalar(fem.form(1.0 * m)), op=MPI.SUM)
+        dofs = []
+        for i in range(gdim):
+            d = fem.locate_dofs_topological(V.sub(i), fdim, tm.facets(name))
+            dofs.append(d[d < nowned])
+        out[name] = {"area": area, "u_forms": [fem.form(state.u[i] * m) for i in range(gdim)], "dofs": dofs}
+    return out
+
+
+def build_model(sc, comm=MPI.COMM_WORLD, timers=None):
+    """The discrete model of a validated scene dict (see cartilage_contact.scene)."""
+    timers = timers or Timers()
+    tm = build_mesh(sc, comm)
+    spaces = physics.make_spaces(tm.mesh, sc["formulation"]["elements"])
+    state = physics.make_state(spaces, tm.mesh)
+    small = sc["formulation"]["kinematics"] == "small_strain"
+    bodies = _bodies(sc, tm)
+    bcs, timed, loads, fluid = _boundary_conditions(sc, tm, spaces, state)
+    residuals, r_int = physics.bulk_residuals(state, bodies, small, loads, fluid)
+    unknowns = [state.u, state.W, state.p]
+    jac = physics.jacobian_blocks(residuals, unknowns)
+    system = BlockSystem(residuals, jac, unknowns, bcs, linear=small, options=sc["solver"], timers=timers)
+    import time
+
+    t0 = time.perf_counter()
+    reaction_form = fem.form(r_int)
+    tracked = _tracking(sc, tm, spaces, state)
+    timers.add("jit", time.perf_counter() - t0)
+    return Model(sc, tm, spaces, state, bcs, timed, system, reaction_form, tracked, timers)
+
+
+def boundary_values(model):
+    """{name: {"u": mean displacement (mm), "reaction": force on the body from its support/load (N, or N/mm
+    in plane strain)}} for the tracked boundaries."""
+    if not model.tracked:
+        return {}
+    comm = model.comm
+    f = fem.assemble_vector(model.reaction_form)
+    f.scatter_reverse(la.InsertMode.add)
+    out = {}
+    for name, tr in model.tracked.items():
+        u = [comm.allreduce(fem.assemble_scalar(form), op=MPI.SUM) / tr["area"] for form in tr["u_forms"]]
+        r = [comm.allreduce(float(f.array[d].sum()), op=MPI.SUM) for d in tr["dofs"]]
+        out[name] = {"u": u, "reaction": r}
+    return out

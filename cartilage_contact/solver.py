@@ -1,0 +1,197 @@
+"""PETSc SNES Newton on the blocked bulk system, with room for contact multiplier blocks.
+
+The bulk unknowns (u, W, p of every body) form one blocked AIJ matrix assembled from UFL. Constraint
+plug-ins (contact, later issues) append their own unknowns: then the Jacobian is a MatNest
+[[K_bulk + K_c, B^T], [B, C]] and the SNES vector a flat MPI vector with the nest's layout (VecNest norms
+are wrong in parallel). Without plug-ins the AIJ is used directly: no nest overhead for bulk-only scenes.
+
+Linear (small-strain) systems run SNES as `ksponly` (one solve a step) and keep the factorization while the
+matrix key (the step size) is unchanged. Nonlinear systems reuse the MUMPS symbolic analysis automatically
+while the sparsity pattern is unchanged.
+"""
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from dolfinx import fem
+from dolfinx.fem.petsc import (assemble_matrix_block, assemble_vector_block, create_matrix_block,
+                               create_vector_block)
+from petsc4py import PETSc
+
+LINEAR_SOLVERS = {"mumps": "mumps", "superlu_dist": "superlu_dist", "petsc": "petsc"}
+
+
+@dataclass
+class Timers:
+    """Wall time (s) per phase, accumulated over a run."""
+    jit: float = 0.0
+    assemble_residual: float = 0.0
+    assemble_jacobian: float = 0.0
+    solve: float = 0.0
+    output: float = 0.0
+    counts: dict = field(default_factory=dict)
+
+    def add(self, phase, seconds):
+        setattr(self, phase, getattr(self, phase) + seconds)
+        self.counts[phase] = self.counts.get(phase, 0) + 1
+
+    def as_dict(self):
+        return {k: getattr(self, k) for k in ("jit", "assemble_residual", "assemble_jacobian", "solve",
+                                               "output")} | {"counts": dict(self.counts)}
+
+
+_prefix_counter = [0]
+
+
+class BlockSystem:
+    """Residual/Jacobian callbacks of a blocked nonlinear system and the SNES that solves it."""
+
+    def __init__(self, residuals, jacobian, unknowns, bcs, linear=False, options=None, timers=None):
+        self.timers = timers or Timers()
+        t0 = time.perf_counter()
+        self.F = fem.form(residuals)
+        self.J = fem.form(jacobian)
+        self.timers.add("jit", time.perf_counter() - t0)
+        self.unknowns = unknowns
+        self.bcs = bcs
+        self.linear = linear
+        self.A = create_matrix_block(self.J)
+        self.b = create_vector_block(self.F)
+        self.x = self.b.duplicate()
+        self.matrix_key = None      # linear systems: reassemble only when this changes
+        self._assembled_key = object()
+        self.norms = []
+        self.block_norms = []
+        self.rtol = (options or {}).get("rtol", 1e-9)
+        self.atol = (options or {}).get("atol", 1e-12)
+        self.max_it = (options or {}).get("max_it", 25)
+        sizes = [f.x.petsc_vec.getLocalSize() for f in unknowns]
+        self.block_ranges = list(zip(np.cumsum([0] + sizes[:-1]), np.cumsum(sizes)))
+        self.snes = self._make_snes(options or {})
+
+    # ---- vector <-> Functions
+    def _scatter_to_functions(self, x):
+        offset = 0
+        arr = x.getArray(readonly=True)
+        for f in self.unknowns:
+            n = f.x.petsc_vec.getLocalSize()
+            f.x.array[:n] = arr[offset:offset + n]
+            f.x.scatter_forward()
+            offset += n
+
+    def functions_to_vector(self, x=None):
+        x = x or self.x
+        arr = x.getArray()
+        offset = 0
+        for f in self.unknowns:
+            n = f.x.petsc_vec.getLocalSize()
+            arr[offset:offset + n] = f.x.array[:n]
+            offset += n
+        x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+        return x
+
+    # ---- SNES callbacks
+    def residual(self, snes, x, b):
+        t0 = time.perf_counter()
+        x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+        self._scatter_to_functions(x)
+        with b.localForm() as bl:
+            bl.set(0.0)
+        assemble_vector_block(b, self.F, self.J, bcs=self.bcs, x0=x, alpha=-1.0)
+        self.timers.add("assemble_residual", time.perf_counter() - t0)
+
+    def jacobian(self, snes, x, A, P):
+        if self.linear and self.matrix_key == self._assembled_key:
+            return  # unchanged matrix: PETSc keeps the factorization
+        t0 = time.perf_counter()
+        A.zeroEntries()
+        assemble_matrix_block(A, self.J, bcs=self.bcs, diagonal=1.0)
+        A.assemble()
+        self._assembled_key = self.matrix_key
+        self.timers.add("assemble_jacobian", time.perf_counter() - t0)
+
+    # ---- SNES set-up
+    def _make_snes(self, opts):
+        comm = self.A.getComm()
+        snes = PETSc.SNES().create(comm)
+        _prefix_counter[0] += 1
+        prefix = f"cc{_prefix_counter[0]}_"
+        snes.setOptionsPrefix(prefix)
+        self.A.setOptionsPrefix(prefix)   # MUMPS reads its mat_mumps_* options through the matrix prefix
+        o = PETSc.Options()
+        o[prefix + "snes_type"] = "ksponly" if self.linear else "newtonls"
+        if not self.linear:
+            o[prefix + "snes_linesearch_type"] = opts.get("linesearch", "basic")
+        o[prefix + "snes_rtol"] = opts.get("rtol", 1e-9)
+        o[prefix + "snes_atol"] = opts.get("atol", 1e-12)
+        o[prefix + "snes_stol"] = 0.0
+        o[prefix + "snes_max_it"] = opts.get("max_it", 25)
+        o[prefix + "snes_divergence_tolerance"] = -1
+        o[prefix + "ksp_type"] = "preonly"
+        o[prefix + "pc_type"] = "lu"
+        solver = LINEAR_SOLVERS[opts.get("linear_solver", "mumps")]
+        o[prefix + "pc_factor_mat_solver_type"] = solver
+        if solver == "mumps":
+            o[prefix + "mat_mumps_icntl_14"] = 100   # workspace headroom (percent)
+            o[prefix + "mat_mumps_icntl_24"] = 1     # detect null pivots instead of failing
+        snes.setFromOptions()
+        snes.setFunction(self.residual, self.b)
+        snes.setJacobian(self.jacobian, self.A, self.A)
+        snes.setMonitor(lambda s, it, norm: self.norms.append(norm))
+        if not self.linear:
+            snes.setConvergenceTest(self._converged)
+        return snes
+
+    def _converged(self, snes, it, norms_xyf):
+        """Blockwise test: every field's residual is below rtol times the largest it had in this step, or
+        below atol. A global norm would let the dt-scaled flux block hide an unconverged displacement."""
+        r = snes.getFunction()[0].getArray(readonly=True)
+        local = np.array([np.dot(r[a:b], r[a:b]) for a, b in self.block_ranges])
+        norms = np.sqrt(self.A.getComm().tompi4py().allreduce(local))
+        if not np.all(np.isfinite(norms)):
+            return PETSc.SNES.ConvergedReason.DIVERGED_FNORM_NAN
+        self._ref = norms if it == 0 else np.maximum(self._ref, norms)
+        self.block_norms.append(norms)
+        if np.all((norms <= self.rtol * self._ref) | (norms <= self.atol)):
+            return (PETSc.SNES.ConvergedReason.CONVERGED_FNORM_ABS if it == 0
+                    else PETSc.SNES.ConvergedReason.CONVERGED_FNORM_RELATIVE)
+        if it >= self.max_it:
+            return PETSc.SNES.ConvergedReason.DIVERGED_MAX_IT
+        return PETSc.SNES.ConvergedReason.ITERATING
+
+    def solve(self):
+        """One Newton solve from the current Functions; returns (converged, iterations, residual norms)."""
+        self.norms = []
+        self.block_norms = []
+        self.functions_to_vector()
+        t0 = time.perf_counter()
+        try:
+            self.snes.solve(None, self.x)
+            reason = self.snes.getConvergedReason()
+        except PETSc.Error as e:
+            if e.__cause__ is not None:    # a bug in a Python callback: never hide it as a "failed step"
+                raise e.__cause__
+            reason = -100   # a PETSc failure inside the solve, e.g. a factorization on NaNs
+        self.timers.add("solve", time.perf_counter() - t0)
+        ok = reason > 0
+        if ok:
+            self._scatter_to_functions(self.x)
+        return ok, self.snes.getIterationNumber(), list(self.norms), reason
+
+    def destroy(self):
+        for obj in (self.snes, self.A, self.b, self.x):
+            obj.destroy()
+
+
+def convergence_rate(norms):
+    """Observed order q of the last Newton iterations, log(r_k+1/r_k) / log(r_k/r_k-1)."""
+    import math
+
+    r = [n for n in norms if n > 0]
+    if len(r) < 3:
+        return float("nan")
+    a, b, c = r[-3], r[-2], r[-1]
+    if not (a > b > c):
+        return float("nan")
+    return math.log(c / b) / math.log(b / a)
