@@ -9,7 +9,7 @@ _xvfb = None
 
 
 def ensure_display():
-    """Start Xvfb (once per process) if DISPLAY is unset; it exits by itself when its last client leaves."""
+    """Start Xvfb (once per process) if DISPLAY is unset; it is stopped when the process exits."""
     global _xvfb
     if os.environ.get("DISPLAY") or _xvfb is not None:
         return
@@ -17,7 +17,7 @@ def ensure_display():
         raise RuntimeError("no DISPLAY and no Xvfb: install the package 'xvfb' (scripts/packages.txt lists it)")
     read_fd, write_fd = os.pipe()
     # -displayfd: Xvfb picks a free display number and writes it to the pipe once it is ready.
-    _xvfb = subprocess.Popen(["Xvfb", "-displayfd", str(write_fd), "-nolisten", "tcp", "-terminate",
+    _xvfb = subprocess.Popen(["Xvfb", "-displayfd", str(write_fd), "-nolisten", "tcp",
                               "-screen", "0", "1600x1200x24"], pass_fds=(write_fd,),
                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     os.close(write_fd)
@@ -30,9 +30,10 @@ def ensure_display():
 
 
 def _stop_xvfb():
-    # -terminate ends Xvfb when VTK disconnects; this only reaps it (or ends it if no client ever came).
-    if _xvfb is not None:
+    # Plotters are closed after each picture (post.screenshot), so no VTK client is left connected here.
+    if _xvfb is not None and _xvfb.poll() is None:
+        _xvfb.terminate()
         try:
-            _xvfb.wait(timeout=2)
+            _xvfb.wait(timeout=5)
         except subprocess.TimeoutExpired:
-            _xvfb.terminate()
+            _xvfb.kill()

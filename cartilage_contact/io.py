@@ -59,9 +59,11 @@ class History:
 
 
 class Fields:
-    """displacement.bp (u) and fluid.bp (spatial relative flux w = F W / J in mm/s, pore pressure p in MPa)."""
+    """displacement.bp (u) and fluid.bp (spatial relative flux w = F W / J in mm/s, pore pressure p in MPa)
+    for ParaView, and fields/step_*.npz snapshots for `cartilage-contact plot`."""
 
     def __init__(self, folder, state, small_strain):
+        self.folder, self.state, self.small_strain = folder, state, small_strain
         msh = state.u.function_space.mesh
         cell = msh.topology.cell_name()
         gdim = msh.geometry.dim
@@ -81,12 +83,65 @@ class Fields:
         self.writers = [VTXWriter(msh.comm, os.path.join(folder, "displacement.bp"), [state.u], engine="BP4"),
                         VTXWriter(msh.comm, os.path.join(folder, "fluid.bp"), [self.w, self.p], engine="BP4")]
 
-    def write(self, t):
+    def write(self, t, step):
         self.w.interpolate(self.w_expr)
         self.p.interpolate(self.p_expr)
         for w in self.writers:
             w.write(t)
+        write_snapshot(self.folder, step, t, self.state, self.small_strain, self.u.function_space.mesh.comm)
 
     def close(self):
         for w in self.writers:
             w.close()
+
+
+def gather_snapshot(state, small_strain):
+    """The fields of all ranks on rank 0, on the degree-1 nodes: a dict of numpy arrays (None elsewhere).
+
+    x (nodes, 3) reference coordinates in mm, cells (cells, nodes per cell) node indices (DOLFINx order),
+    u (nodes, gdim) displacement in mm, p (cells,) pore pressure in MPa, w (cells, gdim) spatial relative
+    fluid flux at cell midpoints in mm/s.
+    """
+    msh = state.u.function_space.mesh
+    comm = msh.comm
+    gdim = msh.geometry.dim
+    tdim = msh.topology.dim
+    cell = msh.topology.cell_name()
+    V1 = fem.functionspace(msh, basix.ufl.element("Lagrange", cell, 1, shape=(gdim,)))
+    W0 = fem.functionspace(msh, basix.ufl.element("DG", cell, 0, shape=(gdim,)))
+    u1 = fem.Function(V1)
+    u1.interpolate(state.u)
+    w0 = fem.Function(W0)
+    u, W = state.u, state.W
+    F = ufl.Identity(gdim) + ufl.grad(u)
+    w0.interpolate(fem.Expression(W if small_strain else F * W / ufl.det(F), W0.element.interpolation_points()))
+    imap = V1.dofmap.index_map
+    n_owned_nodes = imap.size_local
+    n_owned_cells = msh.topology.index_map(tdim).size_local
+    node_global = imap.local_to_global(np.arange(n_owned_nodes, dtype=np.int32))
+    cells_global = imap.local_to_global(V1.dofmap.list[:n_owned_cells].ravel()).reshape(n_owned_cells, -1)
+    x = V1.tabulate_dof_coordinates()[:n_owned_nodes]
+    Q = state.p.function_space
+    p_cells = state.p.x.array[Q.dofmap.list[:n_owned_cells, 0]]
+    w_cells = w0.x.array.reshape(-1, gdim)[W0.dofmap.list[:n_owned_cells, 0]]
+    parts = comm.gather((node_global, x, u1.x.array.reshape(-1, gdim)[:n_owned_nodes], cells_global, p_cells,
+                         w_cells), root=0)
+    if comm.rank != 0:
+        return None
+    n_nodes = imap.size_global
+    X = np.zeros((n_nodes, 3))
+    U = np.zeros((n_nodes, gdim))
+    for g, xg, ug, *_ in parts:
+        X[g], U[g] = xg, ug
+    return {"x": X, "u": U, "cells": np.concatenate([q[3] for q in parts]), "cell_type": cell,
+            "p": np.concatenate([q[4] for q in parts]), "w": np.concatenate([q[5] for q in parts])}
+
+
+def write_snapshot(folder, step, t, state, small_strain, comm):
+    """fields/step_NNNNNN.npz for the pyvista post-processing (rank 0 writes)."""
+    snap = gather_snapshot(state, small_strain)
+    if comm.rank == 0:
+        os.makedirs(os.path.join(folder, "fields"), exist_ok=True)
+        path = os.path.join(folder, "fields", f"step_{step:06d}.npz")
+        np.savez_compressed(path + ".tmp.npz", t=t, step=step, **snap)
+        os.replace(path + ".tmp.npz", path)

@@ -91,8 +91,8 @@ class Model:
                 for n, S in (("u", self.spaces.V), ("W", self.spaces.W), ("p", self.spaces.Q))}
 
 
-def _ds(tm):
-    return ufl.Measure("ds", domain=tm.mesh, subdomain_data=tm.facet_tags)
+def _ds(tm, family="stable"):
+    return physics.measures(tm.mesh, family, facet_tags=tm.facet_tags)[1]
 
 
 def _zero_w_normal(tm, spaces, name, facets):
@@ -124,7 +124,7 @@ def _boundary_conditions(sc, tm, spaces, state):
     msh = tm.mesh
     gdim = msh.geometry.dim
     fdim = msh.topology.dim - 1
-    ds = _ds(tm)
+    ds = _ds(tm, spaces.family)
     V = spaces.V
     bcs, timed, loads, fluid = [], [], [], []
     for entry in sc.get("boundary", []):
@@ -174,7 +174,7 @@ def _boundary_conditions(sc, tm, spaces, state):
 
 
 def _bodies(sc, tm):
-    dx = ufl.Measure("dx", domain=tm.mesh, subdomain_data=tm.cell_tags)
+    dx = physics.measures(tm.mesh, sc["formulation"]["elements"], cell_tags=tm.cell_tags)[0]
     small = sc["formulation"]["kinematics"] == "small_strain"
     out = []
     for region, body in sc["bodies"].items():

@@ -52,6 +52,21 @@ def element_names(family, cell):
     raise ValueError(f"elements must be one of {ELEMENT_FAMILIES} (got {family!r})")
 
 
+def quadrature_degree(family):
+    """Quadrature degree of the bulk integrals: 2x2(x2) Gauss for Q1, 3x3(x3) (degree 4) for P2/Q2 u.
+
+    UFL's estimate for the hyperelastic Jacobians (logs, inverses, exponentials) exceeds 60; a fixed degree
+    that integrates the polynomial part exactly keeps assembly ~50x cheaper at no loss of convergence order."""
+    return {"paper": 2, "stable": 4}[family]
+
+
+def measures(msh, family, cell_tags=None, facet_tags=None):
+    """(dx, ds) with the family's quadrature degree."""
+    md = {"quadrature_degree": quadrature_degree(family)}
+    return (ufl.Measure("dx", domain=msh, subdomain_data=cell_tags, metadata=md),
+            ufl.Measure("ds", domain=msh, subdomain_data=facet_tags, metadata=md))
+
+
 @dataclass
 class Spaces:
     V: object   # displacement

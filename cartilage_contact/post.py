@@ -36,3 +36,57 @@ def screenshot(grid, path, scalars=None, window=(1200, 800), show_edges=True, cm
     pl.screenshot(str(path))
     pl.close()
     return path
+
+
+def snapshot_grid(snap, warp=True):
+    """An UnstructuredGrid from a fields/step_*.npz snapshot (cartilage_contact.io.write_snapshot).
+
+    Point data 'u' (mm); cell data 'p' (MPa) and 'w' (spatial relative fluid flux, mm/s, 3 components).
+    With warp, the points are moved to the deformed configuration.
+    """
+    import pyvista as pv
+
+    cells = np.asarray(snap["cells"])
+    ctype = str(snap["cell_type"])
+    # DOLFINx -> VTK vertex order (quadrilateral and hexahedron are tensor-product ordered in DOLFINx)
+    perm = {"quadrilateral": [0, 1, 3, 2], "hexahedron": [0, 1, 3, 2, 4, 5, 7, 6]}.get(ctype)
+    if perm is not None:
+        cells = cells[:, perm]
+    vtk_type = {"triangle": 5, "quadrilateral": 9, "tetrahedron": 10, "hexahedron": 12}[ctype]
+    conn = np.hstack([np.full((len(cells), 1), cells.shape[1]), cells]).ravel()
+    x = np.array(snap["x"], dtype=float)
+    u = np.asarray(snap["u"])
+    u3 = np.zeros((len(x), 3))
+    u3[:, :u.shape[1]] = u
+    grid = pv.UnstructuredGrid(conn, np.full(len(cells), vtk_type, dtype=np.uint8), x + u3 if warp else x)
+    grid.point_data["u"] = u3
+    grid.cell_data["p"] = np.asarray(snap["p"])
+    w = np.asarray(snap["w"])
+    w3 = np.zeros((len(w), 3))
+    w3[:, :w.shape[1]] = w
+    grid.cell_data["w"] = w3
+    return grid
+
+
+def picture_fields(snap, path, title=None, scalars="p", arrows=True, clim=None, window=(1400, 700)):
+    """Deformed mesh coloured by pore pressure (MPa) with relative fluid flux arrows; writes a PNG."""
+    ensure_display()
+    import pyvista as pv
+
+    grid = snapshot_grid(snap)
+    pl = pv.Plotter(off_screen=True, window_size=list(window))
+    pl.add_mesh(grid, scalars=scalars, show_edges=True, edge_color="gray", cmap="coolwarm", clim=clim,
+                scalar_bar_args={"title": {"p": "pore pressure p (MPa)"}.get(scalars, scalars), "vertical": True})
+    w = grid.cell_data["w"]
+    if arrows and np.abs(w).max() > 0:
+        centres = grid.cell_centers()
+        centres["w"] = w
+        size = grid.length * 0.06 / np.abs(w).max()
+        pl.add_mesh(centres.glyph(orient="w", scale="w", factor=size), color="black")
+    if title:
+        pl.add_text(title, font_size=11)
+    pl.view_xy()
+    pl.camera.zoom(1.3)
+    pl.screenshot(str(path))
+    pl.close()
+    return path

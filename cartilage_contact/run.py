@@ -81,7 +81,7 @@ def run(sc, out=None, comm=MPI.COMM_WORLD, on_step=None, log=None):
     model.set_time(0.0, times[0])
     history.append(_row(0, 0.0, 0.0, 0, [], 0, model))
     if fields:
-        fields.write(0.0)
+        fields.write(0.0, 0)
     t_prev_target = 0.0
     status, message = "completed", ""
     try:
@@ -114,7 +114,7 @@ def run(sc, out=None, comm=MPI.COMM_WORLD, on_step=None, log=None):
                 history.append(row)
                 if fields and step % sc["output"]["field_every"] == 0:
                     t0 = time.perf_counter()
-                    fields.write(t)
+                    fields.write(t, step)
                     timers.add("output", time.perf_counter() - t0)
                 log(_progress(row))
                 if on_step:

@@ -28,7 +28,8 @@ class Timers:
     jit: float = 0.0
     assemble_residual: float = 0.0
     assemble_jacobian: float = 0.0
-    solve: float = 0.0
+    linear_solve: float = 0.0
+    newton: float = 0.0          # whole Newton solves (assembly + linear solves)
     output: float = 0.0
     counts: dict = field(default_factory=dict)
 
@@ -37,8 +38,8 @@ class Timers:
         self.counts[phase] = self.counts.get(phase, 0) + 1
 
     def as_dict(self):
-        return {k: getattr(self, k) for k in ("jit", "assemble_residual", "assemble_jacobian", "solve",
-                                               "output")} | {"counts": dict(self.counts)}
+        keys = ("jit", "assemble_residual", "assemble_jacobian", "linear_solve", "newton", "output")
+        return {k: getattr(self, k) for k in keys} | {"counts": dict(self.counts)}
 
 
 _prefix_counter = [0]
@@ -166,6 +167,7 @@ class BlockSystem:
         self.block_norms = []
         self.functions_to_vector()
         t0 = time.perf_counter()
+        assembly0 = self.timers.assemble_residual + self.timers.assemble_jacobian
         try:
             self.snes.solve(None, self.x)
             reason = self.snes.getConvergedReason()
@@ -173,7 +175,10 @@ class BlockSystem:
             if e.__cause__ is not None:    # a bug in a Python callback: never hide it as a "failed step"
                 raise e.__cause__
             reason = -100   # a PETSc failure inside the solve, e.g. a factorization on NaNs
-        self.timers.add("solve", time.perf_counter() - t0)
+        newton = time.perf_counter() - t0
+        self.timers.add("newton", newton)
+        assembly = self.timers.assemble_residual + self.timers.assemble_jacobian - assembly0
+        self.timers.add("linear_solve", newton - assembly)   # factorizations, triangular solves, SNES
         ok = reason > 0
         if ok:
             self._scatter_to_functions(self.x)

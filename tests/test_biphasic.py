@@ -218,7 +218,8 @@ def test_rigid_rotation_keeps_stress_invariants():
     state = physics.make_state(spaces, msh)
     solid = {"model": "neo_hookean", "E": E, "nu": NU}
     perm = {"model": "constant", "k": K}
-    residuals, _ = physics.bulk_residuals(state, [(ufl.dx, solid, perm)], small_strain=False)
+    dx, _ = physics.measures(msh, "stable")
+    residuals, _ = physics.bulk_residuals(state, [(dx, solid, perm)], small_strain=False)
     unknowns = [state.u, state.W, state.p]
     ub = fem.Function(spaces.V)
     msh.topology.create_connectivity(1, 2)
