@@ -272,7 +272,7 @@ def test_serial_and_two_ranks_agree(tmp_path, mpi):
     text = open(os.path.join(TOP, "demos", "footing.toml")).read()
     text = text.replace('kinematics = "small_strain"', 'kinematics = "large"')
     text = text.replace('model = "linear_elastic"', 'model = "neo_hookean"')
-    text = text.replace("segments = [ { end = 1.74e-4, steps = 1 } ]", "segments = [ { end = 3.0, steps = 3 } ]")
+    text = text.replace("segments = [ { end = 1.88e-4, steps = 1 } ]", "segments = [ { end = 3.0, steps = 3 } ]")
     scene.write_text(text)
     rows = {}
     for n in (1, 2):
@@ -288,3 +288,65 @@ def test_serial_and_two_ranks_agree(tmp_path, mpi):
             a, b = float(r1[k]), float(r2[k])
             assert b == pytest.approx(a, rel=1e-10, abs=1e-14), (k, a, b)
     assert abs(float(rows[1][-1]["bottom_Ry"])) > 0.01
+
+
+# ------------------------------------------------------------------------------------- 3D
+
+@pytest.mark.parametrize("elements", ["stable", "paper"])
+def test_confined_creep_3d_slab(elements):
+    """The creep case on a hexahedral slab (Q2-NCF1-DG0 / Q1-Q1-DG0): the 3D path of the same solver."""
+    data = scenes.load(os.path.join(TOP, "demos", "confined_creep.toml"))
+    data = {k: v for k, v in data.items() if not k.startswith("_")}
+    data["mesh"] = {"generator": "slab", "thickness": H, "size": [0.05, 0.05], "cells": [1, 1, 20]}
+    data["formulation"]["elements"] = elements
+    data["boundary"] = [{"name": "bottom", "type": "bone"}] + [
+        {"name": s, "type": "symmetry"} for s in ("x0", "x1", "y0", "y1")] + [
+        {"name": "top", "type": "pressure", "value": 0.01}]
+    data["time"]["segments"] = [{"end": 18.8, "dt0": 1e-3, "growth": 1.3, "dt_max": 1.0},
+                                {"end": 188.0, "dt0": 1.0, "growth": 1.2, "dt_max": 4.0}]
+    sc = scenes.validate(data)
+    res = run(sc, log=lambda *a: None)
+    t, u = column(res, "time"), -column(res, "top_uz")
+    err = np.max(np.abs(u - analytic.confined_creep_displacement(t, H, HA, K, 0.01))) / (0.01 * H / HA)
+    print(f"3D creep ({elements}): max settlement error / u_eq = {err:.2e}")
+    assert err <= 0.01
+
+
+# ------------------------------------------------------------------------------------- cut-back
+
+def test_failed_step_is_cut_back_and_recovers():
+    """The 0.3 MPa neo-Hookean load ramped over one huge step (drained): Newton limited to a few iterations
+    (3 here) fails on the whole step, the step is halved until it converges, regrows, and lands on the exact
+    equilibrium all the same."""
+    sc = demo_scene("confined_large_neo_hookean", **{"time.segments": [{"end": 1e9, "steps": 1}],
+                                                     "solver.max_it": 3})
+    sc["boundary"][-1]["amplitude"] = [[0.0, 0.0], [1e9, 1.0]]
+    res = run(sc, log=lambda *a: None)
+    print(f"cut-back: {res.summary['cutbacks']} cut-backs, {res.summary['steps']} steps, "
+          f"dt {[r['dt'] for r in res.history[1:]]}")
+    assert res.summary["status"] == "completed"
+    assert res.summary["cutbacks"] >= 1 and res.summary["steps"] >= 2
+    assert column(res, "time")[-1] == pytest.approx(1e9)
+    stretch = analytic.hyperelastic_confined_equilibrium_stretch(-0.3, "neo_hookean", E=E, nu=NU)
+    assert column(res, "top_uy")[-1] == pytest.approx((stretch - 1) * H, rel=1e-6)
+
+
+def test_unrecoverable_step_stops_with_message_and_keeps_results(tmp_path):
+    """St Venant-Kirchhoff cannot carry more than ~0.19 H_A in compression (its limit point): 0.3 H_A is
+    carried while the fluid is pressurized (the 1 s ramp), but no drained equilibrium exists, so the run
+    ends in the long step with a message naming the likely cause; the converged steps stay on disk."""
+    solid = {"model": "saint_venant_kirchhoff", "E": E, "nu": NU}
+    sc = demo_scene("confined_large_neo_hookean", **{"bodies.cartilage.solid": solid,
+                                                     "solver.max_cutbacks": 3})
+    sc["boundary"][-1]["value"] = 0.3 * HA
+    res = run(sc, str(tmp_path), log=lambda *a: None)
+    assert res.summary["status"] == "failed"
+    assert "St Venant-Kirchhoff" in res.summary["message"]
+    import csv
+    import json
+
+    with open(tmp_path / "history.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == res.summary["steps"] + 1 >= 2, "the converged steps must be on disk"
+    assert float(rows[-1]["time"]) == pytest.approx(1.0), "every ramp step converged; the drained step did not"
+    assert json.load(open(tmp_path / "summary.json"))["status"] == "failed"
