@@ -145,3 +145,18 @@ def write_snapshot(folder, step, t, state, small_strain, comm):
         path = os.path.join(folder, "fields", f"step_{step:06d}.npz")
         np.savez_compressed(path + ".tmp.npz", t=t, step=step, **snap)
         os.replace(path + ".tmp.npz", path)
+
+
+def write_contact_profile(folder, step, t, report, comm):
+    """contact/step_NNNNNN.csv: one row per slave node, sorted by reference x (rank 0 writes)."""
+    if comm.rank != 0:
+        return
+    from cartilage_contact.contact import profile_columns
+
+    os.makedirs(os.path.join(folder, "contact"), exist_ok=True)
+    prof = report["profile"]
+    gdim = (prof.shape[1] - 5) // 2
+    path = os.path.join(folder, "contact", f"step_{step:06d}.csv")
+    header = f"# t = {t:.12g} s\n" + ",".join(profile_columns(gdim))
+    np.savetxt(path + ".tmp", prof, delimiter=",", header=header, comments="", fmt="%.12g")
+    os.replace(path + ".tmp", path)

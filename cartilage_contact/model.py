@@ -75,6 +75,7 @@ class Model:
     reaction_form: object
     tracked: dict = field(default_factory=dict)   # boundary name -> {"area", "u_forms", "dofs"}
     timers: Timers = field(default_factory=Timers)
+    contact: object = None                         # a contact plug-in (cartilage_contact.contact)
 
     @property
     def comm(self):
@@ -85,6 +86,8 @@ class Model:
         self.system.matrix_key = float(dt)
         for tv in self.timed:
             tv.update(t)
+        if self.contact is not None:
+            self.contact.set_time(t)
 
     def num_dofs(self):
         return {n: S.dofmap.index_map.size_global * S.dofmap.index_map_bs
@@ -126,7 +129,7 @@ def _boundary_conditions(sc, tm, spaces, state):
     fdim = msh.topology.dim - 1
     ds = _ds(tm, spaces.family)
     V = spaces.V
-    bcs, timed, loads, fluid = [], [], [], []
+    bc_u, bc_w, timed, loads, fluid = [], [], [], [], []
     for entry in sc.get("boundary", []):
         name, kind = entry["name"], entry["type"]
         if name not in tm.boundaries:
@@ -136,14 +139,14 @@ def _boundary_conditions(sc, tm, spaces, state):
         amp = scenes.amplitude_function(entry)
         if kind in ("bone", "fixed"):
             dofs = fem.locate_dofs_topological(V, fdim, facets)
-            bcs.append(fem.dirichletbc(np.zeros(gdim), dofs, V))
+            bc_u.append(fem.dirichletbc(np.zeros(gdim), dofs, V))
         if kind == "bone" and not spaces.w_is_hdiv:   # Lagrange W: no flux at all at the bone (method.md)
-            bcs.append(fem.dirichletbc(np.zeros(gdim), fem.locate_dofs_topological(spaces.W, fdim, facets),
-                                       spaces.W))
+            bc_w.append(fem.dirichletbc(np.zeros(gdim), fem.locate_dofs_topological(spaces.W, fdim, facets),
+                                        spaces.W))
         elif kind in ("bone", "symmetry", "impermeable"):
-            bcs += _zero_w_normal(tm, spaces, name, facets)
+            bc_w += _zero_w_normal(tm, spaces, name, facets)
         if kind == "symmetry":
-            bcs += _zero_u_normal(tm, spaces, name, facets)
+            bc_u += _zero_u_normal(tm, spaces, name, facets)
         elif kind == "displacement":
             values = entry["value"]
             if len(values) != gdim:
@@ -155,7 +158,7 @@ def _boundary_conditions(sc, tm, spaces, state):
                 c = fem.Constant(msh, 0.0)
                 timed.append(TimeValue(c, np.float64(v), amp))
                 dofs = fem.locate_dofs_topological(V.sub(i), fdim, facets)
-                bcs.append(fem.dirichletbc(c, dofs, V.sub(i)))
+                bc_u.append(fem.dirichletbc(c, dofs, V.sub(i)))
         elif kind == "traction":
             if len(entry["value"]) != gdim:
                 raise scenes.SceneError(f"boundary {name!r}: traction value needs {gdim} components (MPa)")
@@ -170,7 +173,7 @@ def _boundary_conditions(sc, tm, spaces, state):
             c = fem.Constant(msh, 0.0)
             timed.append(TimeValue(c, np.float64(entry["value"]), amp))
             fluid.append((ds(tm.boundaries[name]), c))
-    return bcs, timed, loads, fluid
+    return {"u": bc_u, "W": bc_w}, timed, loads, fluid
 
 
 def _bodies(sc, tm):
@@ -227,18 +230,56 @@ def build_model(sc, comm=MPI.COMM_WORLD, timers=None):
     state = physics.make_state(spaces, tm.mesh)
     small = sc["formulation"]["kinematics"] == "small_strain"
     bodies = _bodies(sc, tm)
-    bcs, timed, loads, fluid = _boundary_conditions(sc, tm, spaces, state)
+    bc_fields, timed, loads, fluid = _boundary_conditions(sc, tm, spaces, state)
+    bcs = bc_fields["u"] + bc_fields["W"]
     residuals, r_int = physics.bulk_residuals(state, bodies, small, loads, fluid)
     unknowns = [state.u, state.W, state.p]
     jac = physics.jacobian_blocks(residuals, unknowns)
-    system = BlockSystem(residuals, jac, unknowns, bcs, linear=small, options=sc["solver"], timers=timers)
+    contact = _rigid_contact(sc, tm, spaces, state, bc_fields) if sc.get("contact") else None
+    system = BlockSystem(residuals, jac, unknowns, bcs, linear=small, options=sc["solver"], timers=timers,
+                         constraint=contact)
     import time
 
     t0 = time.perf_counter()
     reaction_form = fem.form(r_int)
     tracked = _tracking(sc, tm, spaces, state)
     timers.add("jit", time.perf_counter() - t0)
-    return Model(sc, tm, spaces, state, bcs, timed, system, reaction_form, tracked, timers)
+    return Model(sc, tm, spaces, state, bcs, timed, system, reaction_form, tracked, timers, contact)
+
+
+def _rigid_contact(sc, tm, spaces, state, bc_fields):
+    """The contact plug-in of the scene's [[contact]] entry (one rigid obstacle)."""
+    from cartilage_contact import contact as ct
+
+    if len(sc["contact"]) > 1:
+        raise scenes.SceneError("contact: one [[contact]] pair per scene for now; remove the others")
+    entry = sc["contact"][0]
+    name = entry["slave"]
+    if name not in tm.boundaries:
+        raise scenes.SceneError(f"contact[0].slave = {name!r} is not a facet group of the mesh; the mesh has "
+                                f"{sorted(tm.boundaries)}")
+    gdim = tm.mesh.geometry.dim
+    comm = tm.mesh.comm
+    surface = ct.slave_surface(tm, spaces.V, name)
+    obstacle = ct.make_obstacle(entry["obstacle"], gdim)
+    motion = ct.Motion(entry["control"], np.asarray(entry["value"], dtype=float), scenes.amplitude_function(entry))
+    # complementarity scale: E / h of the stiffest body and the mean slave facet length
+    k = len(surface.facets)
+    lengths = np.linalg.norm(surface.X[surface.facets[:, 1]] - surface.X[surface.facets[:, 0]], axis=1) if k else []
+    h = comm.allreduce(float(np.sum(lengths))) / max(comm.allreduce(k), 1)
+    E = max(b["solid"]["E"] for b in sc["bodies"].values())
+    c_n = entry.get("complementarity_scale") or E / h
+    # force control starts from first touch: move the obstacle along the force until it meets the surface
+    X_all = np.concatenate(comm.allgather(surface.X[:surface.n_owned]))
+    d0 = np.zeros(gdim)
+    force = np.array([c == "force" for c in entry["control"]])
+    if force.any():
+        direction = np.where(force, motion.value, 0.0)
+        if np.linalg.norm(direction) > 0:
+            d0 = ct.first_touch(obstacle, X_all, d0, direction)
+    return ct.RigidContact(surface, obstacle, motion, c_n, state.u, state.W, state.dt, gdim,
+                           u_bc_mask=ct.bc_keep_mask(bc_fields["u"], spaces.V),
+                           w_bc_mask=ct.bc_keep_mask(bc_fields["W"], spaces.W), d0=d0)
 
 
 def boundary_values(model):

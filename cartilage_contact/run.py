@@ -30,19 +30,19 @@ class RunResult:
     newton: list = field(default_factory=list)   # per step: list of residual norms
 
 
-def _save(state):
-    return [f.x.array.copy() for f in (state.u, state.W, state.p)]
-
-
-def _restore(state, saved):
-    for f, a in zip((state.u, state.W, state.p), saved):
-        f.x.array[:] = a
-
-
 def _row(step, t, dt, its, norms, cutbacks, model):
     row = {"step": step, "time": float(t), "dt": float(dt), "newton_iterations": its,
            "residual": float(norms[-1]) if norms else 0.0, "cutbacks": cutbacks}
     names = "xyz"
+    if model.contact is not None:
+        rep = model.contact.report(model.system.z_full())
+        for i, f in enumerate(rep["force"]):
+            row[f"contact_F{names[i]}"] = float(f)
+        row["contact_width"] = rep["contact_width"]
+        row["fluid_load_support"] = rep["fluid_load_support"]
+        row["contact_nodes"] = rep["n_active"]
+        for i, d in enumerate(rep["obstacle_d"]):
+            row[f"obstacle_u{names[i]}"] = float(d)
     for name, v in boundary_values(model).items():
         for i, ui in enumerate(v["u"]):
             row[f"{name}_u{names[i]}"] = ui
@@ -90,12 +90,12 @@ def run(sc, out=None, comm=MPI.COMM_WORLD, on_step=None, log=None):
             dt_try, cut_in_row = dt_sched, 0
             while t < t_target - 1e-12 * max(1.0, abs(t_target)):
                 dt = min(dt_try, t_target - t)
-                saved = _save(model.state)
+                saved = model.system.save()
                 model.state.u_n.x.array[:] = saved[0]
                 model.set_time(t + dt, dt)
                 ok, its, norms, reason = model.system.solve()
                 if not ok:
-                    _restore(model.state, saved)
+                    model.system.restore(saved)
                     cut_in_row += 1
                     total_cut += 1
                     if cut_in_row > max_cut:
@@ -115,6 +115,8 @@ def run(sc, out=None, comm=MPI.COMM_WORLD, on_step=None, log=None):
                 if fields and step % sc["output"]["field_every"] == 0:
                     t0 = time.perf_counter()
                     fields.write(t, step)
+                    if model.contact is not None:
+                        io.write_contact_profile(out, step, t, model.contact.report(model.system.z_full()), comm)
                     timers.add("output", time.perf_counter() - t0)
                 log(_progress(row))
                 if on_step:

@@ -170,6 +170,35 @@ def _rule_paper_cells(scene, path):
               f"{_show(cell)}); use elements = 'stable', or a quadrilateral/hexahedron cell_type")
 
 
+def _rule_contact_motion(entry, path):
+    """`control` and `value` have one entry per component of the obstacle's translation; each control is
+    displacement or force."""
+    for i, c in enumerate(entry["control"]):
+        if c not in ("displacement", "force"):
+            _fail(f"{path}.control[{i}] = {_show(c)}: must be 'displacement' (prescribed, mm) or 'force' "
+                  "(applied to the obstacle, N; N/mm in plane strain)")
+    if len(entry["control"]) != len(entry["value"]):
+        _fail(f"{path}.value = {_show(entry['value'])}: needs one entry per component of control = "
+              f"{_show(entry['control'])}")
+
+
+def _rule_contact_scene(scene, path):
+    """Contact needs the paper's elements (Lagrange Q1 u and W share the surface nodes with the multipliers)
+    and vectors of the mesh dimension."""
+    dim = MESH_DIMENSION.get(scene["mesh"]["generator"])
+    for j, entry in enumerate(scene.get("contact", [])):
+        if scene["formulation"]["elements"] != "paper":
+            _fail(f"contact[{j}]: contact needs formulation.elements = 'paper' (Q1-Q1-DG0: the multipliers live "
+                  "on the surface nodes of u and W); set it")
+        if dim and len(entry["control"]) != dim:
+            _fail(f"contact[{j}].control = {_show(entry['control'])}: a {scene['mesh']['generator']} mesh is "
+                  f"{dim}D; give {dim} components")
+        ob = entry["obstacle"]
+        for key in ("centre", "point", "normal"):
+            if key in ob and dim and len(ob[key]) != dim:
+                _fail(f"contact[{j}].obstacle.{key} = {_show(ob[key])}: needs {dim} components ({dim}D mesh)")
+
+
 # --------------------------------------------------------------------------------------------- the schema
 
 _ONLY_LAYER = dict(switch="generator", only=("layer",))
@@ -184,8 +213,10 @@ _VALUE_KEY = Key(
     unit=Per(displacement="mm", traction="MPa", pressure="MPa", fluid_pressure="MPa"),
     required=True, switch="type", only=VALUE_TYPES)
 
+_ROUND = ("circle", "cylinder", "sphere")
+
 SCHEMA = Table(doc="the top level of a scene file",
-               rules=(_rule_boundary_pairs, _rule_value_dimension, _rule_paper_cells), keys={
+               rules=(_rule_boundary_pairs, _rule_value_dimension, _rule_paper_cells, _rule_contact_scene), keys={
     "title": Key("string", "title of the scene, used in logs and reports"),
     "mesh": Table(doc="the mesh: generated (layer, slab) or read from a gmsh file", required=True,
                   keys={
@@ -269,6 +300,40 @@ SCHEMA = Table(doc="the top level of a scene file",
                          only=VALUE_TYPES, excludes="ramp"),
         "ramp": Key("number", "ramp time, shortcut for amplitude = [[0, 0], [ramp, 1]]", "s", check="> 0",
                     switch="type", only=VALUE_TYPES, excludes="amplitude"),
+    }),
+    "contact": Table(doc="contact of a slave surface with a rigid impermeable obstacle (frictionless; "
+                     "Lagrange multipliers lambda (contact traction) and pi (contact fluid pressure) at the "
+                     "slave nodes)", many="list", rules=(_rule_ramp, _rule_contact_motion), keys={
+        "slave": Key("string", "facet group of the mesh that meets the obstacle (the slave surface)",
+                     required=True, check="non-empty"),
+        "obstacle": Table(doc="the rigid impermeable obstacle (the master surface)", required=True, keys={
+            "shape": Key("string", "shape of the obstacle", required=True, allowed={
+                "plane": "a plane through point with outward normal (toward the body)",
+                "circle": "a disc (2D) of radius about centre",
+                "cylinder": "a cylinder of radius about centre and axis (3D; in 2D the same as circle)",
+                "sphere": "a ball of radius about centre"}),
+            "centre": Key("number[]", "centre of the circle, cylinder or sphere at t = 0", "mm", required=True,
+                          switch="shape", only=_ROUND),
+            "radius": Key("number", "radius", "mm", required=True, check="> 0", switch="shape", only=_ROUND),
+            "axis": Key("number[3]", "axis of the cylinder (3D)", "dimensionless", default=[0.0, 0.0, 1.0],
+                        switch="shape", only=("cylinder",)),
+            "point": Key("number[]", "a point of the plane at t = 0", "mm", required=True, switch="shape",
+                         only=("plane",)),
+            "normal": Key("number[]", "outward normal of the plane, pointing toward the body", "dimensionless",
+                          required=True, switch="shape", only=("plane",)),
+        }),
+        "control": Key("string[]", "per component of the obstacle's translation: 'displacement' (prescribed) "
+                       "or 'force' (applied to the obstacle; the translation is then an unknown and the run "
+                       "starts from first touch)", required=True),
+        "value": Key("number[]", "per component: the obstacle's displacement (mm) or the force applied to it "
+                     "(N; N per mm of thickness in plane strain), times amplitude", "mm or N", required=True),
+        "amplitude": Key("amplitude", "time function [[t, a], ...] multiplying value, linear between points, "
+                         "held after the last", "s, dimensionless", default=[[0.0, 1.0]], excludes="ramp"),
+        "ramp": Key("number", "ramp time, shortcut for amplitude = [[0, 0], [ramp, 1]]", "s", check="> 0",
+                    excludes="amplitude"),
+        "complementarity_scale": Key("number", "c_n of the active-set test lambda/c_n - gap > 0; default E/h "
+                                     "of the slave body (changes the active-set iteration, not the solution)",
+                                     "MPa/mm", check="> 0"),
     }),
     "time": Table(doc="the time schedule", required=True, rules=(_rule_schedule,), keys={
         "segments": Table(doc="segments of the schedule in order, as inline tables", required=True, many="list",

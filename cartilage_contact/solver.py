@@ -29,6 +29,7 @@ class Timers:
     assemble_residual: float = 0.0
     assemble_jacobian: float = 0.0
     linear_solve: float = 0.0
+    contact: float = 0.0         # contact search, projection and multiplier blocks
     newton: float = 0.0          # whole Newton solves (assembly + linear solves)
     output: float = 0.0
     counts: dict = field(default_factory=dict)
@@ -38,7 +39,7 @@ class Timers:
         self.counts[phase] = self.counts.get(phase, 0) + 1
 
     def as_dict(self):
-        keys = ("jit", "assemble_residual", "assemble_jacobian", "linear_solve", "newton", "output")
+        keys = ("jit", "assemble_residual", "assemble_jacobian", "contact", "linear_solve", "newton", "output")
         return {k: getattr(self, k) for k in keys} | {"counts": dict(self.counts)}
 
 
@@ -48,7 +49,8 @@ _prefix_counter = [0]
 class BlockSystem:
     """Residual/Jacobian callbacks of a blocked nonlinear system and the SNES that solves it."""
 
-    def __init__(self, residuals, jacobian, unknowns, bcs, linear=False, options=None, timers=None):
+    def __init__(self, residuals, jacobian, unknowns, bcs, linear=False, options=None, timers=None,
+                 constraint=None):
         self.timers = timers or Timers()
         t0 = time.perf_counter()
         self.F = fem.form(residuals)
@@ -56,10 +58,15 @@ class BlockSystem:
         self.timers.add("jit", time.perf_counter() - t0)
         self.unknowns = unknowns
         self.bcs = bcs
-        self.linear = linear
-        self.A = create_matrix_block(self.J)
-        self.b = create_vector_block(self.F)
-        self.x = self.b.duplicate()
+        self.constraint = constraint
+        self.linear = linear and constraint is None    # contact makes any scene nonlinear (active set)
+        self.A00 = create_matrix_block(self.J)
+        self.b_bulk = create_vector_block(self.F)
+        self.x_bulk = self.b_bulk.duplicate()
+        if constraint is None:
+            self.A, self.b, self.x = self.A00, self.b_bulk, self.x_bulk
+        else:
+            self._make_nest(constraint)
         self.matrix_key = None      # linear systems: reassemble only when this changes
         self._assembled_key = object()
         self.norms = []
@@ -68,8 +75,44 @@ class BlockSystem:
         self.atol = (options or {}).get("atol", 1e-12)
         self.max_it = (options or {}).get("max_it", 25)
         sizes = [f.x.petsc_vec.getLocalSize() for f in unknowns]
+        if constraint is not None:
+            sizes.append(constraint.n_local)
         self.block_ranges = list(zip(np.cumsum([0] + sizes[:-1]), np.cumsum(sizes)))
         self.snes = self._make_snes(options or {})
+
+    def _make_nest(self, con):
+        """MatNest [[K_bulk + K_c, B], [C, Z]] and a flat vector with its layout [bulk owned | z owned]."""
+        import dolfinx.cpp.la.petsc as cpp_petsc
+
+        comm = self.A00.getComm()
+        n_b = self.x_bulk.getLocalSize()
+        n_z = con.n_local
+        self.n_bulk = n_b
+        self.z = con.initial_z()
+
+        def aij(rows, cols, nnz):
+            M = PETSc.Mat().createAIJ(((rows, None), (cols, None)), nnz=nnz, comm=comm)
+            M.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, False)
+            M.setUp()
+            return M
+
+        self.B = aij(n_b, n_z, 8)
+        self.C = aij(n_z, n_b, 4 * con.gdim + 8)
+        self.Z = aij(n_z, n_z, 8)
+        self.b_z = PETSc.Vec().createMPI((n_z, PETSc.DECIDE), comm=comm)
+        self.A = PETSc.Mat().createNest([[self.A00, self.B], [self.C, self.Z]], comm=comm)
+        self.x = PETSc.Vec().createMPI((n_b + n_z, PETSc.DECIDE), comm=comm)
+        self.b = self.x.duplicate()
+        # global bulk indices of u and W at the slave nodes
+        lg = self.A00.getLGMap()[0]
+        u, W = self.unknowns[0], self.unknowns[1]
+        iss = cpp_petsc.create_index_sets([(f.function_space.dofmap.index_map, f.function_space.dofmap.index_map_bs)
+                                           for f in self.unknowns])
+        gd = con.gdim
+        idx = con.surface.nodes[:, None] * gd + np.arange(gd)[None, :]
+        u_global = lg.apply(iss[0].indices[idx.ravel()].astype(np.int32)).reshape(-1, gd) if idx.size else idx
+        w_global = lg.apply(iss[1].indices[idx.ravel()].astype(np.int32)).reshape(-1, gd) if idx.size else idx
+        con.bind(u_global, w_global)
 
     # ---- vector <-> Functions
     def _scatter_to_functions(self, x):
@@ -80,6 +123,8 @@ class BlockSystem:
             f.x.array[:n] = arr[offset:offset + n]
             f.x.scatter_forward()
             offset += n
+        if self.constraint is not None:
+            self.z = arr[offset:].copy()
 
     def functions_to_vector(self, x=None):
         x = x or self.x
@@ -89,28 +134,73 @@ class BlockSystem:
             n = f.x.petsc_vec.getLocalSize()
             arr[offset:offset + n] = f.x.array[:n]
             offset += n
-        x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+        if self.constraint is not None:
+            arr[offset:] = self.z
+        else:
+            x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
         return x
+
+    def z_full(self):
+        """The constraint unknowns of all ranks, in global order (small: gathered on every rank)."""
+        comm = self.A.getComm().tompi4py()
+        return np.concatenate(comm.allgather(self.z))
+
+    def save(self):
+        return [f.x.array.copy() for f in self.unknowns] + ([self.z.copy()] if self.constraint else [])
+
+    def restore(self, saved):
+        for f, a in zip(self.unknowns, saved):
+            f.x.array[:] = a
+        if self.constraint is not None:
+            self.z = saved[-1].copy()
 
     # ---- SNES callbacks
     def residual(self, snes, x, b):
         t0 = time.perf_counter()
-        x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+        if self.constraint is None:
+            x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+            self._scatter_to_functions(x)
+            with b.localForm() as bl:
+                bl.set(0.0)
+            assemble_vector_block(b, self.F, self.J, bcs=self.bcs, x0=x, alpha=-1.0)
+            self.timers.add("assemble_residual", time.perf_counter() - t0)
+            return
+        xa = x.getArray(readonly=True)
+        self.x_bulk.getArray()[:] = xa[:self.n_bulk]
+        self.x_bulk.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
         self._scatter_to_functions(x)
-        with b.localForm() as bl:
+        with self.b_bulk.localForm() as bl:
             bl.set(0.0)
-        assemble_vector_block(b, self.F, self.J, bcs=self.bcs, x0=x, alpha=-1.0)
+        assemble_vector_block(self.b_bulk, self.F, self.J, bcs=self.bcs, x0=self.x_bulk, alpha=-1.0)
         self.timers.add("assemble_residual", time.perf_counter() - t0)
+        t1 = time.perf_counter()
+        self.b_z.zeroEntries()
+        self.constraint.residual(self.z_full(), self.b_bulk, self.b_z)
+        self.b_bulk.assemble()
+        self.b_z.assemble()
+        ba = b.getArray()
+        ba[:self.n_bulk] = self.b_bulk.getArray(readonly=True)
+        ba[self.n_bulk:] = self.b_z.getArray(readonly=True)
+        self.timers.add("contact", time.perf_counter() - t1)
 
     def jacobian(self, snes, x, A, P):
         if self.linear and self.matrix_key == self._assembled_key:
             return  # unchanged matrix: PETSc keeps the factorization
         t0 = time.perf_counter()
-        A.zeroEntries()
-        assemble_matrix_block(A, self.J, bcs=self.bcs, diagonal=1.0)
-        A.assemble()
+        self.A00.zeroEntries()
+        assemble_matrix_block(self.A00, self.J, bcs=self.bcs, diagonal=1.0)
+        self.A00.assemble()
         self._assembled_key = self.matrix_key
         self.timers.add("assemble_jacobian", time.perf_counter() - t0)
+        if self.constraint is not None:
+            t1 = time.perf_counter()
+            for M in (self.B, self.C, self.Z):
+                M.zeroEntries()
+            self.constraint.jacobian(self.A00, self.B, self.C, self.Z)
+            for M in (self.A00, self.B, self.C, self.Z):
+                M.assemble()
+            self.A.assemble()
+            self.timers.add("contact", time.perf_counter() - t1)
 
     # ---- SNES set-up
     def _make_snes(self, opts):
@@ -154,7 +244,8 @@ class BlockSystem:
             return PETSc.SNES.ConvergedReason.DIVERGED_FNORM_NAN
         self._ref = norms if it == 0 else np.maximum(self._ref, norms)
         self.block_norms.append(norms)
-        if np.all((norms <= self.rtol * self._ref) | (norms <= self.atol)):
+        settled = self.constraint is None or not self.constraint.active_changed
+        if settled and np.all((norms <= self.rtol * self._ref) | (norms <= self.atol)):
             return (PETSc.SNES.ConvergedReason.CONVERGED_FNORM_ABS if it == 0
                     else PETSc.SNES.ConvergedReason.CONVERGED_FNORM_RELATIVE)
         if it >= self.max_it:
@@ -167,7 +258,7 @@ class BlockSystem:
         self.block_norms = []
         self.functions_to_vector()
         t0 = time.perf_counter()
-        assembly0 = self.timers.assemble_residual + self.timers.assemble_jacobian
+        assembly0 = self.timers.assemble_residual + self.timers.assemble_jacobian + self.timers.contact
         try:
             self.snes.solve(None, self.x)
             reason = self.snes.getConvergedReason()
@@ -177,7 +268,7 @@ class BlockSystem:
             reason = -100   # a PETSc failure inside the solve, e.g. a factorization on NaNs
         newton = time.perf_counter() - t0
         self.timers.add("newton", newton)
-        assembly = self.timers.assemble_residual + self.timers.assemble_jacobian - assembly0
+        assembly = self.timers.assemble_residual + self.timers.assemble_jacobian + self.timers.contact - assembly0
         self.timers.add("linear_solve", newton - assembly)   # factorizations, triangular solves, SNES
         ok = reason > 0
         if ok:
