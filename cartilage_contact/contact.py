@@ -258,6 +258,7 @@ class RigidContact:
         self.pi_index = (starts[owner] + np.asarray(ns_by_rank)[owner] + within).astype(IT)
         self.d_index = (starts[0] + 2 * ns_by_rank[0] + np.arange(self.gdim)).astype(IT)
         self.active = np.zeros(s.n_owned, dtype=bool)
+        self.changes_in_step = 0
         self.fluid_block = fluid_side_2d(s.facets, s.X, s.facet_normal)
         gx, gw = GAUSS[3]
         self.gw = gw
@@ -288,7 +289,9 @@ class RigidContact:
 
     # ---- state
     def set_time(self, t):
+        """Start of a step (or of a retried step): reset the count of active-set changes."""
         self.t = t
+        self.changes_in_step = 0
 
     def _current(self, z_full):
         s = self.surface
@@ -328,6 +331,7 @@ class RigidContact:
                     active[int(np.argmin(gap))] = True
         changed = self.comm.allreduce(int(np.any(active != self.active)))
         self.active_changed = bool(changed)
+        self.changes_in_step += self.active_changed
         self.active = active
         return gap
 
@@ -422,7 +426,7 @@ class RigidContact:
             lj, pj = self.lam_index[j], self.pi_index[j]
             act = self.active[j]
             n = og.normal[j]
-            C.setValues([lj], self.u_global[j], (A[j] * n if act else 0 * n) * self._keep_u[j], addv=ADD)
+            C.setValues([lj], self.u_global[j], (A[j] * n if act else 0 * n), addv=ADD)   # columns of Dirichlet dofs keep their values
             Z.setValues([lj], [lj], [0.0 if act else A[j] / self.c_n], addv=ADD)
             Z.setValues([lj], self.d_index, (-A[j] * n if act else 0 * n), addv=ADD)
             C.setValues([pj], self.w_global[j], (dt * A[j] * s.N[j] if act else 0 * n), addv=ADD)
@@ -454,7 +458,7 @@ class RigidContact:
         prof = np.concatenate(self.comm.allgather(prof))
         return {"force": force, "contact_width": width, "fluid_load_support": fls,
                 "n_active": self.comm.allreduce(int(active.sum())), "profile": prof[np.argsort(prof[:, 0])],
-                "obstacle_d": d.copy()}
+                "obstacle_d": d.copy(), "active_set_changes": self.changes_in_step}
 
     def _resultant(self, x, values, d):
         """int_gs values_h n_m da: the resultant (on the body) of a nodal normal traction field."""

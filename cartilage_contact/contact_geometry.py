@@ -122,7 +122,8 @@ def shape_functions(kind, xi, N, dN, d2N):
         N[1] = 0.5 * (1.0 + xi[0])
         dN[0, 0] = -0.5
         dN[1, 0] = 0.5
-        d2N[:, :, :] = 0.0
+        d2N[0, 0, 0] = 0.0
+        d2N[1, 0, 0] = 0.0
     elif kind == KIND_TRIANGLE:
         N[0] = 1.0 - xi[0] - xi[1]
         N[1] = xi[0]
@@ -133,7 +134,10 @@ def shape_functions(kind, xi, N, dN, d2N):
         dN[1, 1] = 0.0
         dN[2, 0] = 0.0
         dN[2, 1] = 1.0
-        d2N[:, :, :] = 0.0
+        for i in range(3):
+            for a in range(2):
+                for b in range(2):
+                    d2N[i, a, b] = 0.0
     else:
         for i in range(4):
             sx = _QSX[i]
@@ -313,7 +317,8 @@ def _edges_closest(xs, xe, kind, xi, xmp, work):
             best = d2
             bk = k
             bs = s
-            xmp[:] = tmp
+            for j in range(d):
+                xmp[j] = tmp[j]
     a = bk
     b = (bk + 1) % nn
     for al in range(2):
@@ -507,24 +512,23 @@ def gap_and_normal(xs, xe, kind, xi, region, xmp, n):
     return rdn, False
 
 
-@numba.njit(cache=True)
 def project_on_facet(xs, xe):
-    """Project one slave point xs (gdim,) onto one facet xe (nn, gdim) (allocating convenience version).
+    """Project one slave point xs (gdim,) onto one facet xe (nn, gdim) (allocating convenience wrapper of
+    closest_point_on_facet + gap_and_normal, the njit kernels to call from numba code).
 
     Returns (g, n, xi, x_m, region, dist): gap (mm), unit normal (gdim,), local coordinates (tdim,), master
     point (gdim,), region code, distance |x_s - x_m| (mm).
     """
+    xs = _f64(xs)
+    xe = _f64(xe)
     d = xs.shape[0]
-    kind = facet_kind(d, xe.shape[0])
-    if kind < 0:
-        raise ValueError("unsupported facet (gdim, nodes): need (2, 2), (3, 3) or (3, 4)")
+    kind = _check_kind(d, xe.shape[0])
     xi = np.zeros(d - 1)
     xmp = np.zeros(d)
     n = np.zeros(d)
-    work = np.empty(_WORK)
-    d2, region, entity = closest_point_on_facet(xs, xe, kind, xi, xmp, work)
+    d2, region, entity = closest_point_on_facet(xs, xe, kind, xi, xmp, np.empty(_WORK))
     g, radial = gap_and_normal(xs, xe, kind, xi, region, xmp, n)
-    return g, n, xi, xmp, region, math.sqrt(d2)
+    return g, n, xi, xmp, int(region), math.sqrt(d2)
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -684,7 +688,8 @@ def candidates_kernel(points, origin, cell_size, dims, cell_start, cell_items, b
                         if inside:
                             if pos == buf.shape[0]:
                                 nb = np.empty(2 * buf.shape[0], np.int64)
-                                nb[:pos] = buf[:pos]
+                                for k2 in range(pos):
+                                    nb[k2] = buf[k2]
                                 buf = nb
                             buf[pos] = f
                             pos += 1
@@ -921,8 +926,11 @@ def pair_linearization_into(xs, xe, xi, xmp, n, dg, d2g, dxi, dn):
         for j in range(d):
             dg[d * k + j] = coef[k] * n[j]
 
-    dxi[:, :] = 0.0
-    dn[:, :] = 0.0
+    for q in range(m):              # explicit loops: slice assignment is slow to compile in numba
+        for al in range(td):
+            dxi[al, q] = 0.0
+        for i in range(d):
+            dn[i, q] = 0.0
     bvec = np.zeros((td, m))         # b_alpha = d(A^T n)/dxi_alpha (zero in vertex regions)
     if radial:
         # n = r / g with r = x_s - x_m: dn = (I - n n^T) dr / g, dr = A dX - e ds (edge) or A dX (vertex)
@@ -959,7 +967,9 @@ def pair_linearization_into(xs, xe, xi, xmp, n, dg, d2g, dxi, dn):
                 for q in range(m):
                     d2g[p, q] = bvec[0, p] * ds[q]
         else:
-            d2g[:, :] = 0.0
+            for p in range(m):
+                for q in range(m):
+                    d2g[p, q] = 0.0
     else:
         # facet normal; tangents t_alpha and second derivatives x_,ab at xi
         t = np.zeros((td, d))
@@ -1058,87 +1068,64 @@ def pair_linearization_into(xs, xe, xi, xmp, n, dg, d2g, dxi, dn):
     return g, region
 
 
-@numba.njit(cache=True)
 def pair_linearization(xs, xe):
-    """Allocating version of pair_linearization_into.
+    """Allocating wrapper of pair_linearization_into (call that one from numba code, with buffers).
 
-    Returns (g, n, xi, x_m, region, dg, d2g, dxi, dn) with shapes (), (gdim,), (tdim,), (gdim,), (),
-    (m,), (m, m), (tdim, m), (gdim, m); X = [x_s, x_1, ..., x_nn], m = gdim (nn + 1).
+    xs (gdim,), xe (nn, gdim) mm. Returns (g, n, xi, x_m, region, dg, d2g, dxi, dn) with shapes (), (gdim,),
+    (tdim,), (gdim,), (), (m,), (m, m), (tdim, m), (gdim, m); X = [x_s, x_1, ..., x_nn], m = gdim (nn + 1).
     """
-    d = xs.shape[0]
-    nn = xe.shape[0]
+    xs = _f64(xs)
+    xe = _f64(xe)
+    d, nn = xs.shape[0], xe.shape[0]
+    _check_kind(d, nn)
     m = d * (nn + 1)
-    xi = np.zeros(d - 1)
-    xmp = np.zeros(d)
-    n = np.zeros(d)
-    dg = np.zeros(m)
-    d2g = np.zeros((m, m))
-    dxi = np.zeros((d - 1, m))
-    dn = np.zeros((d, m))
+    xi, xmp, n = np.zeros(d - 1), np.zeros(d), np.zeros(d)
+    dg, d2g, dxi, dn = np.zeros(m), np.zeros((m, m)), np.zeros((d - 1, m)), np.zeros((d, m))
     g, region = pair_linearization_into(xs, xe, xi, xmp, n, dg, d2g, dxi, dn)
-    return g, n, xi, xmp, region, dg, d2g, dxi, dn
+    return g, n, xi, xmp, int(region), dg, d2g, dxi, dn
 
 
-@numba.njit(cache=True)
 def gap_gradient(xs, xe):
     """dg/dX (m,) = n^T [I, -N_1 I, ..., -N_nn I] (E52) for the pair (xs, xe); X = [x_s, x_1, ...]."""
     return pair_linearization(xs, xe)[5]
 
 
-@numba.njit(cache=True)
 def gap_hessian(xs, xe):
     """d2g/dX2 (m, m), 1/mm: geometric stiffness with the variations of n and xi (symmetric)."""
     return pair_linearization(xs, xe)[6]
 
 
-@numba.njit(cache=True)
 def xi_gradient(xs, xe):
     """dxi/dX (tdim, m), 1/mm: motion of the projection's local coordinates (sliding)."""
     return pair_linearization(xs, xe)[7]
 
 
-@numba.njit(cache=True)
 def normal_gradient(xs, xe):
     """dn/dX (gdim, m), 1/mm: variation of the master normal n_m at the projection point."""
     return pair_linearization(xs, xe)[8]
 
 
-@numba.njit(cache=True)
 def segment_gap_hessian(xs, xa, xb):
-    """Closed-form d2g/dX2 (6, 6) of a 2D slave point / master segment pair, X = [x_s, x_a, x_b].
+    """Closed-form d2g/dX2 (6, 6) of a 2D slave point / master segment pair, X = [x_s, x_a, x_b] (numpy).
 
     Interior projection (|xi| < 1), with l = |x_b - x_a|, tau = (x_b - x_a)/l, n = (tau_y, -tau_x),
     c = (1, -N_a, -N_b), D = (0, -1, 1) (so A = c (x) I and d(x_b - x_a) = (D (x) I) dX):
         d2g = -(1/l) [ (c (x) D) (tau n^T) + (D (x) c) (n tau^T) ] - (g / l^2) (D (x) D) (n n^T)
-    (dxi = (2/l) tau^T A dX + (2 g / l^2) n^T (D (x) I) dX, dn = -tau n^T (D (x) I) dX / l).
-    Vertex region: d2g = (c (x) c) (I - n n^T)/g with n = (x_s - x_v)/g. The general pair kernel gives the
-    same; this one documents the formula and serves as an independent check.
+    (from dxi = (2/l) tau^T A dX + (2 g / l^2) n^T (D (x) I) dX and dn = -tau n^T (D (x) I) dX / l).
+    Vertex region: d2g = (c (x) c) (I - n n^T)/g with n = (x_s - x_v)/g. pair_linearization_into gives the
+    same (general route); this one documents the formula and serves as an independent check.
     """
-    xe = np.empty((2, 2))
-    xe[0, :] = xa
-    xe[1, :] = xb
-    g, n, xi, xmp, region, dist = project_on_facet(xs, xe)
+    xa = _f64(xa)
+    xb = _f64(xb)
+    g, n, xi, xmp, region, dist = project_on_facet(xs, np.array([xa, xb]))
     c = np.array([1.0, -0.5 * (1.0 - xi[0]), -0.5 * (1.0 + xi[0])])
-    H = np.zeros((6, 6))
     if region == REGION_VERTEX:
-        for i in range(3):
-            for j in range(3):
-                for p in range(2):
-                    for q in range(2):
-                        H[2 * i + p, 2 * j + q] = c[i] * c[j] * ((1.0 if p == q else 0.0) - n[p] * n[q]) / g
-        return H
+        return np.kron(np.outer(c, c), np.eye(2) - np.outer(n, n)) / g
     D = np.array([0.0, -1.0, 1.0])
-    ex = xb[0] - xa[0]
-    ey = xb[1] - xa[1]
-    L = math.sqrt(ex * ex + ey * ey)
-    tau = np.array([ex / L, ey / L])
-    for i in range(3):
-        for j in range(3):
-            for p in range(2):
-                for q in range(2):
-                    H[2 * i + p, 2 * j + q] = (-(c[i] * D[j] * tau[p] * n[q] + D[i] * c[j] * n[p] * tau[q]) / L
-                                               - g / (L * L) * D[i] * D[j] * n[p] * n[q])
-    return H
+    L = np.linalg.norm(xb - xa)
+    tau = (xb - xa) / L
+    return (-(np.kron(np.outer(c, D), np.outer(tau, n)) + np.kron(np.outer(D, c), np.outer(n, tau))) / L
+            - g / L ** 2 * np.kron(np.outer(D, D), np.outer(n, n)))
 
 
 class PairLinearization(NamedTuple):
@@ -1168,7 +1155,8 @@ def pairs_linearization_kernel(points, xm, facets, facet_of_point, gap, normal, 
             region[i] = REGION_NONE
             continue
         for k in range(nn):
-            xe[k, :] = xm[facets[f, k]]
+            for j in range(d):
+                xe[k, j] = xm[facets[f, k], j]
         g, reg = pair_linearization_into(points[i], xe, xi[i], x_m[i], normal[i], dg[i], d2g[i], dxi[i],
                                          dn[i])
         gap[i] = g
@@ -1226,7 +1214,10 @@ def _plane_kernel(xs, point, normal, disp, g, n, d2g):
             n[i, j] = normal[j] / L
             s += (xs[i, j] - point[j] - disp[j]) * n[i, j]
         g[i] = s
-    d2g[:, :, :] = 0.0
+    for i in range(npts):
+        for p in range(d):
+            for q in range(d):
+                d2g[i, p, q] = 0.0
 
 
 @numba.njit(cache=True)
@@ -1261,7 +1252,8 @@ def _round_kernel(xs, centre, radius, axis, disp, g, n, d2g):
                     d2g[i, p, q] = ((1.0 if p == q else 0.0) - a[p] * a[q] - n[i, p] * n[i, q]) / rho
         else:
             # on the centre/axis: normal undefined; pick a direction orthogonal to the axis, no curvature
-            n[i, :] = 0.0
+            for j in range(d):
+                n[i, j] = 0.0
             k = 0
             if d == 3 and abs(a[0]) > 0.9:
                 k = 1
@@ -1273,7 +1265,9 @@ def _round_kernel(xs, centre, radius, axis, disp, g, n, d2g):
                 nn2 += n[i, j] * n[i, j]
             for j in range(d):
                 n[i, j] /= math.sqrt(nn2)
-            d2g[i, :, :] = 0.0
+            for p in range(d):
+                for q in range(d):
+                    d2g[i, p, q] = 0.0
 
 
 def _obstacle_out(xs, disp):

@@ -41,6 +41,7 @@ def _row(step, t, dt, its, norms, cutbacks, model):
         row["contact_width"] = rep["contact_width"]
         row["fluid_load_support"] = rep["fluid_load_support"]
         row["contact_nodes"] = rep["n_active"]
+        row["active_set_changes"] = rep["active_set_changes"]   # Newton iterations whose active set moved
         for i, d in enumerate(rep["obstacle_d"]):
             row[f"obstacle_u{names[i]}"] = float(d)
     for name, v in boundary_values(model).items():

@@ -302,20 +302,24 @@ def test_sliding_fd():
 @numba.njit(cache=True)
 def brute_all_facets(points, xm, facets):
     """Reference: distance to every facet (same per-facet kernel), min and argmin (first)."""
-    n = points.shape[0]
+    n, d = points.shape
     nf, nn = facets.shape
+    kind = cg.facet_kind(d, nn)
     best = np.full(n, np.inf)
     arg = np.full(n, -1, np.int64)
-    xe = np.empty((nn, xm.shape[1]))
+    xe = np.empty((nn, d))
+    xi = np.empty(d - 1)
+    xmp = np.empty(d)
+    work = np.empty(32)
     for i in range(n):
         for f in range(nf):
             for k in range(nn):
                 xe[k, :] = xm[facets[f, k]]
-            dist = cg.project_on_facet(points[i], xe)[5]
-            if dist < best[i]:
-                best[i] = dist
+            d2, reg, ent = cg.closest_point_on_facet(points[i], xe, kind, xi, xmp, work)
+            if d2 < best[i]:
+                best[i] = d2
                 arg[i] = f
-    return best, arg
+    return np.sqrt(best), arg
 
 
 @pytest.mark.parametrize("mesh", ["circle200", "sphere_quads", "sphere_tris"])

@@ -1,0 +1,137 @@
+"""Contact against rigid impermeable obstacles: tangent vs finite differences, Hertz, Newton behaviour."""
+
+import copy
+import os
+
+import numpy as np
+import pytest
+from mpi4py import MPI
+from petsc4py import PETSc
+
+from conftest import TOP
+
+from cartilage_contact import analytic, scene as scenes
+from cartilage_contact.model import build_model
+from cartilage_contact.run import run
+
+
+def scene(name, **changes):
+    data = scenes.load(os.path.join(TOP, "demos", f"{name}.toml"))
+    data = copy.deepcopy({k: v for k, v in data.items() if not k.startswith("_")})
+    for key, value in changes.items():
+        *path, last = key.split(".")
+        d = data
+        for p in path:
+            d = d[p]
+        d[last] = value
+    return scenes.validate(data)
+
+
+def small_indentation(shape="circle", kinematics="large"):
+    """A coarse biphasic layer under a rigid obstacle, force controlled: cheap enough for full FD checks."""
+    obstacle = {"circle": {"shape": "circle", "centre": [0.3, 3.0], "radius": 2.0},
+                "plane": {"shape": "plane", "point": [0.0, 1.05], "normal": [0.15, -1.0]}}[shape]
+    return scene("hertz", **{
+        "mesh.width": 2.0, "mesh.thickness": 1.0, "mesh.nx": 8, "mesh.ny": 3, "mesh.grading": 1.0,
+        "formulation.kinematics": kinematics,
+        "bodies.cartilage.solid": {"model": "neo_hookean" if kinematics == "large" else "linear_elastic",
+                                   "E": 1.0, "nu": 0.3},
+        "bodies.cartilage.permeability": {"model": "constant", "k": 1e-2},
+        "contact": [{"slave": "top", "obstacle": obstacle, "control": ["displacement", "force"],
+                     "value": [0.2, -0.05]}],
+        "time.segments": [{"end": 1.0, "steps": 1}]})
+
+
+def flat_residual(system, x):
+    b = system.b.duplicate()
+    system.residual(None, x, b)
+    return b.getArray().copy()
+
+
+def assembled_jacobian(system, x):
+    system.residual(None, x, system.b)           # the Jacobian uses the state of the last residual
+    system.jacobian(None, x, system.A, system.A)
+    A = system.A.convert("aij", out=PETSc.Mat()) if system.A.getType() == "nest" else system.A
+    return A.convert("dense", out=PETSc.Mat()).getDenseArray().copy()
+
+
+def fd_jacobian(system, x, cols, eps=1e-7):
+    out = np.zeros((x.getSize(), len(cols)))
+    for k, j in enumerate(cols):
+        xp, xm = x.copy(), x.copy()
+        xp.setValue(j, x.getValue(j) + eps)
+        xm.setValue(j, x.getValue(j) - eps)
+        xp.assemble()
+        xm.assemble()
+        out[:, k] = (flat_residual(system, xp) - flat_residual(system, xm)) / (2 * eps)
+    return out
+
+
+@pytest.mark.parametrize("shape,kinematics", [("circle", "large"), ("plane", "large"), ("circle", "small_strain")])
+def test_contact_tangent_matches_finite_differences(shape, kinematics):
+    """Every hand-written block (K_c, B, C, Z with curvature, moving projection, force balance) against
+    central differences of the residual, at a converged contact state nudged off equilibrium."""
+    sc = small_indentation(shape, kinematics)
+    res = run(sc, log=lambda *a: None)
+    assert res.summary["status"] == "completed"
+    model = res.model
+    con = model.contact
+    rep = con.report(model.system.z_full())
+    assert rep["n_active"] >= 2, "the check needs an established contact"
+    system = model.system
+    # nudge the state (sliding the surface under the obstacle) without changing the active set; Dirichlet
+    # dofs stay on their values (else the residual's lifting term adds curvature the Jacobian rightly lacks)
+    rng = np.random.default_rng(1)
+    u, W = model.state.u.x.array, model.state.W.x.array
+    u += 1e-4 * rng.standard_normal(u.shape) * con.u_bc_mask
+    W += 1e-3 * rng.standard_normal(W.shape) * con.w_bc_mask
+    system.z = system.z + 1e-4 * rng.standard_normal(system.z.shape) * (np.abs(system.z) > 0)
+    x = system.functions_to_vector(system.x.duplicate())
+    active = con.active.copy()
+    J = assembled_jacobian(system, x)
+    assert np.array_equal(con.active, active)
+    # columns: the slave nodes' u and W, all multipliers and the obstacle translation
+    cols = np.unique(np.concatenate([con.u_global.ravel(), con.w_global.ravel(),
+                                     system.n_bulk + np.arange(con.n_local)]))
+    Jfd = fd_jacobian(system, x, cols)
+    assert np.array_equal(con.active, active), "the finite differences must not switch the active set"
+    Jc = J[:, cols]
+    scale = np.abs(Jc).max()
+    err = np.abs(Jc - Jfd).max() / scale
+    rows = np.unique(np.nonzero(np.abs(Jc - Jfd) > 1e-6 * scale)[0])
+    print(f"{shape}/{kinematics}: max |J - J_fd| / max |J| = {err:.2e} over {len(cols)} columns")
+    assert err <= 1e-6, f"rows {rows[:10]} differ"
+
+
+def _hertz(nx, ny, grading):
+    sc = scene("hertz", **{"mesh.nx": nx, "mesh.ny": ny, "mesh.grading": grading})
+    rows = []
+    res = run(sc, on_step=lambda m, t, row: rows.append(m.contact.report(m.system.z_full())),
+              log=lambda *a: None)
+    prof = rows[-1]["profile"]
+    X, lam = prof[:, 0], prof[:, 4]
+    F = -2 * sc["contact"][0]["value"][1]
+    hz = analytic.hertz_line_contact(20.0, 1.0, 0.3, F)
+    h = sc["mesh"]["width"] / nx
+    return res, X, lam, hz, h
+
+
+def test_hertz_peak_pressure_and_half_width_converge():
+    errs = []
+    for nx, ny, grading in ((50, 25, 1.12), (100, 50, 1.06)):
+        res, X, lam, hz, h = _hertz(nx, ny, grading)
+        peak_err = lam.max() / hz.p_max - 1
+        a_fe = X[lam > 0].max()
+        print(f"Hertz h = {h:.3f} mm: peak {lam.max():.5f} vs {hz.p_max:.5f} MPa ({100 * peak_err:+.2f} %), "
+              f"last loaded node {a_fe:.3f} vs a = {hz.a:.3f} mm, "
+              f"Newton {res.summary['newton_iterations']['total']}")
+        assert abs(a_fe - hz.a) <= h + 1e-12
+        errs.append(abs(peak_err))
+        # equilibrium: the support carries the load applied to the cylinder (half model)
+        assert res.history[-1]["bottom_Ry"] == pytest.approx(hz_load_half(), rel=1e-8)
+    assert errs[-1] <= 0.02
+    assert errs[1] < errs[0], "refinement must reduce the peak-pressure error"
+
+
+def hz_load_half():
+    return -scene("hertz")["contact"][0]["value"][1]
