@@ -51,6 +51,23 @@ Stacked pair coordinates (node-to-segment pair: slave point + one master facet)
 
 Regions (``region`` arrays): REGION_NONE (-1, no candidate within the search radius), REGION_FACE (0),
 REGION_EDGE (1, 3D only), REGION_VERTEX (2).
+
+Entry points
+------------
+Per Newton iteration (Python level; numpy in, numpy/NamedTuple out):
+    bmin, bmax = facet_bboxes(xm, facets)
+    grid = build_bucket_grid(bmin, bmax, suggest_cell_size(bmin, bmax, radius))   # rebuild if needs_rebuild
+    cand = candidates(x_slave, grid, radius)                                      # CSR (offsets, indices)
+    proj = project_points(x_slave, xm, facets, cand, previous_facet)              # facet, xi, x_m, n, g, region
+    lin = pairs_linearization(x_slave, xm, facets, proj.facet)                    # dg, d2g, dxi, dn per pair
+    plane_obstacle / circle_obstacle / cylinder_obstacle / sphere_obstacle        # rigid obstacles
+njit kernels to call from numba assembly code (buffers passed in, no allocation per pair):
+    closest_point_on_facet, gap_and_normal, pair_linearization_into, shape_functions, facet_kind,
+    candidates_kernel, project_points_kernel, pairs_linearization_kernel, needs_rebuild.
+Convenience (allocating, Python): project_on_facet, pair_linearization, gap_gradient, gap_hessian,
+xi_gradient, normal_gradient, segment_gap_hessian (the closed 2D form, an independent check),
+orient_facets, tensor_to_cyclic_quads. (Thin wrappers are plain Python on purpose: every njit entry point
+re-links and re-optimises its callees, ~1 s each on a cold cache.)
 """
 
 import math
@@ -628,7 +645,7 @@ def build_bucket_grid(facet_bbox_min, facet_bbox_max, cell_size, max_cells=None)
     else:
         origin = bmin.min(axis=0)
         extent = bmax.max(axis=0) - origin
-    cap = max(16 * nf, 4096) if max_cells is None else int(max_cells)
+    cap = max(16 * nf, 4096) if max_cells is None else max(int(max_cells), 1)
     while True:
         dims_f = np.floor(extent / cs) + 1.0
         ncell = float(np.prod(dims_f))
@@ -886,13 +903,139 @@ def project_points(points, xm, facets, cand, previous_facet=None, rtol=TIE_RTOL)
 # ----------------------------------------------------------------------------------------------------------
 
 @numba.njit(cache=True)
+def _lin_radial(xe, kind, region, entity, g, n, r, N, coef, P, dxi, dn, d2g):
+    """Edge/vertex region, n = r/g with r = x_s - x_m: dn = (I - n n^T) dr / g with dr = A dX - e ds (edge)
+    or A dX (vertex). Fills dxi, dn and the xi-term b (x) ds of d2g (b = d(A^T n)/ds)."""
+    nn, d = xe.shape
+    m = d * (nn + 1)
+    for k in range(nn + 1):
+        for i in range(d):
+            for j in range(d):
+                dn[i, d * k + j] = coef[k] * P[i, j] / g
+    if region != REGION_EDGE:
+        return
+    a = entity
+    bn = (entity + 1) % nn
+    s = N[bn]                        # along the edge N_a = 1 - s, N_b = s, the others 0
+    e = np.empty(d)
+    ee = 0.0
+    for j in range(d):
+        e[j] = xe[bn, j] - xe[a, j]
+        ee += e[j] * e[j]
+    # stationarity r.e = 0  =>  ds = (e^T A + r^T de/dX) dX / |e|^2
+    ds = np.zeros(m)
+    for j in range(d):
+        ds[j] = e[j] / ee
+        ds[d * (a + 1) + j] = (-(1.0 - s) * e[j] - r[j]) / ee
+        ds[d * (bn + 1) + j] = (-s * e[j] + r[j]) / ee
+    for al in range(d - 1):
+        dref = _REF[kind, bn, al] - _REF[kind, a, al]
+        for q in range(m):
+            dxi[al, q] = dref * ds[q]
+    for i in range(d):
+        for q in range(m):
+            dn[i, q] -= e[i] * ds[q] / g     # (I - n n^T) e = e since e is orthogonal to r
+    for q in range(m):                        # b = d(A^T n)/ds: +n at node a, -n at node b
+        for j in range(d):
+            d2g[d * (a + 1) + j, q] = n[j] * ds[q]
+            d2g[d * (bn + 1) + j, q] = -n[j] * ds[q]
+
+
+@numba.njit(cache=True)
+def _lin_facet(xe, region, n, r, N, dN, d2N, P, dxi, dn, d2g):
+    """Facet normal (face region, or clamped with x_s on the edge: xi held fixed). dxi from the implicit
+    derivative of R_alpha = r . t_alpha = 0: K dxi = dR/dX dX with K_ab = t_a.t_b - r.x_,ab and
+    dR_alpha/dX = t_alpha^T A + [0, dN_k,alpha r^T]_k; dn from dt_alpha = [0, dN_k,alpha I]_k dX + x_,ab dxi_b
+    (E45-E51). Fills dxi, dn and the xi-term sum_alpha b_alpha (x) dxi_alpha of d2g."""
+    nn, d = xe.shape
+    td = d - 1
+    m = d * (nn + 1)
+    t = np.zeros((td, d))            # tangents t_alpha and second derivatives x_,ab at xi
+    x2 = np.zeros((td, td, d))
+    for k in range(nn):
+        for al in range(td):
+            for j in range(d):
+                t[al, j] += dN[k, al] * xe[k, j]
+                for be in range(td):
+                    x2[al, be, j] += d2N[k, al, be] * xe[k, j]
+    if region == REGION_FACE:
+        K = np.zeros((td, td))
+        for al in range(td):
+            for be in range(td):
+                acc = 0.0
+                for j in range(d):
+                    acc += t[al, j] * t[be, j] - r[j] * x2[al, be, j]
+                K[al, be] = acc
+        dR = np.zeros((td, m))
+        for al in range(td):
+            for j in range(d):
+                dR[al, j] = t[al, j]
+                for k in range(nn):
+                    dR[al, d * (k + 1) + j] = -N[k] * t[al, j] + dN[k, al] * r[j]
+        if td == 1:
+            for q in range(m):
+                dxi[0, q] = dR[0, q] / K[0, 0]
+        else:
+            det = K[0, 0] * K[1, 1] - K[0, 1] * K[1, 0]
+            for q in range(m):
+                dxi[0, q] = (K[1, 1] * dR[0, q] - K[0, 1] * dR[1, q]) / det
+                dxi[1, q] = (-K[1, 0] * dR[0, q] + K[0, 0] * dR[1, q]) / det
+    T = np.zeros((td, d, m))         # dt_alpha/dX
+    for al in range(td):
+        for k in range(nn):
+            for j in range(d):
+                T[al, j, d * (k + 1) + j] += dN[k, al]
+        for be in range(td):
+            for j in range(d):
+                for q in range(m):
+                    T[al, j, q] += x2[al, be, j] * dxi[be, q]
+    Dc = np.empty((d, m))
+    if d == 2:
+        # n = R t/|t|, R v = (v_y, -v_x): dn = (I - n n^T) R dt / |t|
+        tl = math.sqrt(t[0, 0] ** 2 + t[0, 1] ** 2)
+        for q in range(m):
+            Dc[0, q] = T[0, 1, q] / tl
+            Dc[1, q] = -T[0, 0, q] / tl
+    else:
+        # c = t1 x t2, dc = t1 x dt2 - t2 x dt1, dn = (I - n n^T) dc / |c|
+        c0 = t[0, 1] * t[1, 2] - t[0, 2] * t[1, 1]
+        c1 = t[0, 2] * t[1, 0] - t[0, 0] * t[1, 2]
+        c2 = t[0, 0] * t[1, 1] - t[0, 1] * t[1, 0]
+        cl = math.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
+        for q in range(m):
+            u0 = T[0, 0, q]
+            u1 = T[0, 1, q]
+            u2 = T[0, 2, q]
+            v0 = T[1, 0, q]
+            v1 = T[1, 1, q]
+            v2 = T[1, 2, q]
+            Dc[0, q] = ((t[0, 1] * v2 - t[0, 2] * v1) - (t[1, 1] * u2 - t[1, 2] * u1)) / cl
+            Dc[1, q] = ((t[0, 2] * v0 - t[0, 0] * v2) - (t[1, 2] * u0 - t[1, 0] * u2)) / cl
+            Dc[2, q] = ((t[0, 0] * v1 - t[0, 1] * v0) - (t[1, 0] * u1 - t[1, 1] * u0)) / cl
+    for i in range(d):
+        for q in range(m):
+            acc = 0.0
+            for j in range(d):
+                acc += P[i, j] * Dc[j, q]
+            dn[i, q] = acc
+    for k in range(nn):              # b_alpha = d(A^T n)/dxi_alpha = [0, -dN_k,alpha n]_k
+        for j in range(d):
+            for q in range(m):
+                acc = 0.0
+                for al in range(td):
+                    acc -= dN[k, al] * dxi[al, q]
+                d2g[d * (k + 1) + j, q] = n[j] * acc
+
+
+@numba.njit(cache=True)
 def pair_linearization_into(xs, xe, xi, xmp, n, dg, d2g, dxi, dn):
     """Gap, normal and their derivatives for one pair (slave point xs, master facet xe), into given arrays.
 
     xs (gdim,), xe (nn, gdim) mm. Outputs: xi (tdim,), xmp (gdim,) mm, n (gdim,), dg (m,) = dg/dX,
     d2g (m, m) = d2g/dX2 in 1/mm (symmetric), dxi (tdim, m) = dxi/dX in 1/mm, dn (gdim, m) = dn/dX in 1/mm,
     X = [x_s, x_1, ..., x_nn] (m = gdim (nn + 1)). Returns (g, region). The facet is re-projected here
-    (same kernel as project_points, so the same xi/region). See the module docstring for the formulas.
+    (same kernel as project_points, so the same xi/region). The formulas are in the module docstring:
+    dg = n^T A, d2g = A^T dn/dX + sum_alpha b_alpha (x) dxi_alpha/dX.
     """
     d = xs.shape[0]
     nn = xe.shape[0]
@@ -901,10 +1044,8 @@ def pair_linearization_into(xs, xe, xi, xmp, n, dg, d2g, dxi, dn):
         raise ValueError("unsupported facet (gdim, nodes): need (2, 2), (3, 3) or (3, 4)")
     td = d - 1
     m = d * (nn + 1)
-    work = np.empty(_WORK)
-    d2, region, entity = closest_point_on_facet(xs, xe, kind, xi, xmp, work)
+    d2, region, entity = closest_point_on_facet(xs, xe, kind, xi, xmp, np.empty(_WORK))
     g, radial = gap_and_normal(xs, xe, kind, xi, region, xmp, n)
-
     N = np.empty(nn)
     dN = np.empty((nn, td))
     d2N = np.empty((nn, td, td))
@@ -920,147 +1061,25 @@ def pair_linearization_into(xs, xe, xi, xmp, n, dg, d2g, dxi, dn):
     for i in range(d):
         for j in range(d):
             P[i, j] = (1.0 if i == j else 0.0) - n[i] * n[j]
-
-    # dg/dX = n^T A (E52)
-    for k in range(nn + 1):
+    for k in range(nn + 1):          # dg/dX = n^T A (E52)
         for j in range(d):
             dg[d * k + j] = coef[k] * n[j]
-
-    for q in range(m):              # explicit loops: slice assignment is slow to compile in numba
+    for q in range(m):               # explicit loops: slice assignment is slow to compile in numba
         for al in range(td):
             dxi[al, q] = 0.0
         for i in range(d):
             dn[i, q] = 0.0
-    bvec = np.zeros((td, m))         # b_alpha = d(A^T n)/dxi_alpha (zero in vertex regions)
-    if radial:
-        # n = r / g with r = x_s - x_m: dn = (I - n n^T) dr / g, dr = A dX - e ds (edge) or A dX (vertex)
-        for k in range(nn + 1):
-            for i in range(d):
-                for j in range(d):
-                    dn[i, d * k + j] = coef[k] * P[i, j] / g
-        if region == REGION_EDGE:
-            a = entity
-            bn = (entity + 1) % nn
-            s = N[bn]                # along the edge N_a = 1 - s, N_b = s, others 0
-            e = np.empty(d)
-            ee = 0.0
-            for j in range(d):
-                e[j] = xe[bn, j] - xe[a, j]
-                ee += e[j] * e[j]
-            # stationarity r.e = 0  =>  ds = (e^T A + r^T dE) dX / |e|^2
-            ds = np.zeros(m)
-            for j in range(d):
-                ds[j] = e[j] / ee
-                ds[d * (a + 1) + j] = (-(1.0 - s) * e[j] - r[j]) / ee
-                ds[d * (bn + 1) + j] = (-s * e[j] + r[j]) / ee
-            for al in range(td):
-                dref = _REF[kind, bn, al] - _REF[kind, a, al]
-                for q in range(m):
-                    dxi[al, q] = dref * ds[q]
-            for i in range(d):
-                for q in range(m):
-                    dn[i, q] -= e[i] * ds[q] / g     # (I - n n^T) e = e since e is orthogonal to r
-            for j in range(d):                        # b = d(A^T n)/ds: +n at node a, -n at node b
-                bvec[0, d * (a + 1) + j] = n[j]
-                bvec[0, d * (bn + 1) + j] = -n[j]
-            for p in range(m):                        # xi-term of d2g: b (x) ds
-                for q in range(m):
-                    d2g[p, q] = bvec[0, p] * ds[q]
-        else:
-            for p in range(m):
-                for q in range(m):
-                    d2g[p, q] = 0.0
-    else:
-        # facet normal; tangents t_alpha and second derivatives x_,ab at xi
-        t = np.zeros((td, d))
-        x2 = np.zeros((td, td, d))
-        for k in range(nn):
-            for al in range(td):
-                for j in range(d):
-                    t[al, j] += dN[k, al] * xe[k, j]
-                    for be in range(td):
-                        x2[al, be, j] += d2N[k, al, be] * xe[k, j]
-        if region == REGION_FACE:
-            # implicit derivative of R_alpha = r . t_alpha = 0: K dxi = dR/dX dX,
-            # K_ab = t_a.t_b - r.x_,ab, dR_alpha/dX = t_alpha^T A + [0, dN_k,alpha r^T]_k
-            K = np.zeros((td, td))
-            for al in range(td):
-                for be in range(td):
-                    s_ = 0.0
-                    for j in range(d):
-                        s_ += t[al, j] * t[be, j] - r[j] * x2[al, be, j]
-                    K[al, be] = s_
-            dR = np.zeros((td, m))
-            for al in range(td):
-                for j in range(d):
-                    dR[al, j] = t[al, j]
-                    for k in range(nn):
-                        dR[al, d * (k + 1) + j] = -N[k] * t[al, j] + dN[k, al] * r[j]
-            if td == 1:
-                for q in range(m):
-                    dxi[0, q] = dR[0, q] / K[0, 0]
-            else:
-                det = K[0, 0] * K[1, 1] - K[0, 1] * K[1, 0]
-                for q in range(m):
-                    dxi[0, q] = (K[1, 1] * dR[0, q] - K[0, 1] * dR[1, q]) / det
-                    dxi[1, q] = (-K[1, 0] * dR[0, q] + K[0, 0] * dR[1, q]) / det
-        # (in a clamped region with x_s on the edge, xi is held fixed: dxi = 0)
-        # dt_alpha/dX = [0, dN_k,alpha I]_k + x_,ab (x) dxi_b
-        T = np.zeros((td, d, m))
-        for al in range(td):
-            for k in range(nn):
-                for j in range(d):
-                    T[al, j, d * (k + 1) + j] += dN[k, al]
-            for be in range(td):
-                for j in range(d):
-                    for q in range(m):
-                        T[al, j, q] += x2[al, be, j] * dxi[be, q]
-        Dc = np.empty((d, m))
-        if d == 2:
-            # n = R t/|t|, R v = (v_y, -v_x): dn = (I - n n^T) R dt / |t|
-            tl = math.sqrt(t[0, 0] ** 2 + t[0, 1] ** 2)
-            for q in range(m):
-                Dc[0, q] = T[0, 1, q] / tl
-                Dc[1, q] = -T[0, 0, q] / tl
-        else:
-            # c = t1 x t2, dc = t1 x dt2 - t2 x dt1, dn = (I - n n^T) dc / |c|  (E45-E47)
-            c0 = t[0, 1] * t[1, 2] - t[0, 2] * t[1, 1]
-            c1 = t[0, 2] * t[1, 0] - t[0, 0] * t[1, 2]
-            c2 = t[0, 0] * t[1, 1] - t[0, 1] * t[1, 0]
-            cl = math.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
-            for q in range(m):
-                u0 = T[0, 0, q]
-                u1 = T[0, 1, q]
-                u2 = T[0, 2, q]
-                v0 = T[1, 0, q]
-                v1 = T[1, 1, q]
-                v2 = T[1, 2, q]
-                Dc[0, q] = ((t[0, 1] * v2 - t[0, 2] * v1) - (t[1, 1] * u2 - t[1, 2] * u1)) / cl
-                Dc[1, q] = ((t[0, 2] * v0 - t[0, 0] * v2) - (t[1, 2] * u0 - t[1, 0] * u2)) / cl
-                Dc[2, q] = ((t[0, 0] * v1 - t[0, 1] * v0) - (t[1, 0] * u1 - t[1, 1] * u0)) / cl
-        for i in range(d):
-            for q in range(m):
-                s_ = 0.0
-                for j in range(d):
-                    s_ += P[i, j] * Dc[j, q]
-                dn[i, q] = s_
-        for al in range(td):
-            for k in range(nn):
-                for j in range(d):
-                    bvec[al, d * (k + 1) + j] = -dN[k, al] * n[j]
         for p in range(m):
-            for q in range(m):
-                s_ = 0.0
-                for al in range(td):
-                    s_ += bvec[al, p] * dxi[al, q]
-                d2g[p, q] = s_
-    # d2g = A^T dn + (xi-term already in d2g)
-    for k in range(nn + 1):
+            d2g[p, q] = 0.0
+    if radial:
+        _lin_radial(xe, kind, region, entity, g, n, r, N, coef, P, dxi, dn, d2g)
+    else:
+        _lin_facet(xe, region, n, r, N, dN, d2N, P, dxi, dn, d2g)
+    for k in range(nn + 1):          # + A^T dn
         for i in range(d):
             for q in range(m):
                 d2g[d * k + i, q] += coef[k] * dn[i, q]
-    # the exact Hessian is symmetric; symmetrize the rounding away (PETSc symmetric solvers, tests)
-    for p in range(m):
+    for p in range(m):               # the exact Hessian is symmetric: remove the rounding asymmetry
         for q in range(p + 1, m):
             h = 0.5 * (d2g[p, q] + d2g[q, p])
             d2g[p, q] = h

@@ -281,13 +281,16 @@ class BlockSystem:
 
 
 def convergence_rate(norms):
-    """Observed order q of the last Newton iterations, log(r_k+1/r_k) / log(r_k/r_k-1)."""
+    """Observed order of Newton's convergence: the largest q = log(r_k+1/r_k) / log(r_k/r_k-1) over
+    consecutive decreasing residual norms above the round-off floor (2e-13 of the largest norm).
+
+    The largest, because the first ratios mix in the load increment and the last may sit on round-off;
+    a Newton with a wrong tangent gives q ~ 1 throughout."""
     import math
 
-    r = [n for n in norms if n > 0]
-    if len(r) < 3:
-        return float("nan")
-    a, b, c = r[-3], r[-2], r[-1]
-    if not (a > b > c):
-        return float("nan")
-    return math.log(c / b) / math.log(b / a)
+    r = [n for n in norms if n > 2e-13 * max(norms, default=0.0)]
+    qs = []
+    for a, b, c in zip(r, r[1:], r[2:]):
+        if a > b > c:
+            qs.append(math.log(c / b) / math.log(b / a))
+    return max(qs) if qs else float("nan")

@@ -135,3 +135,101 @@ def test_hertz_peak_pressure_and_half_width_converge():
 
 def hz_load_half():
     return -scene("hertz")["contact"][0]["value"][1]
+
+
+# --------------------------------------------------------------------------- smoothness and limits
+
+def smooth_trend_deviation(X, values, active, degree=6):
+    """Max deviation of nodal values from a least-squares polynomial trend in x over the contact zone
+    (active nodes except the two outermost), relative to the peak: a measure of facet-to-facet oscillation."""
+    idx = np.flatnonzero(active)
+    idx = idx[idx < idx.max() - 1]
+    coef = np.polynomial.polynomial.polyfit(X[idx], values[idx], degree)
+    trend = np.polynomial.polynomial.polyval(X[idx], coef)
+    return np.abs(values[idx] - trend).max() / np.abs(values).max()
+
+
+def indentation(**changes):
+    """The cylinder indentation demo on a coarser mesh (40 x 16), with changes; returns reports by time."""
+    base = {"mesh.nx": 40, "mesh.ny": 16}
+    sc = scene("cylinder_indentation", **(base | changes))
+    reports = {}
+
+    def on_step(model, t, row):
+        reports[t] = model.contact.report(model.system.z_full()) | {"row": row}
+
+    res = run(sc, on_step=on_step, log=lambda *a: None)
+    assert res.summary["status"] == "completed", res.summary["message"]
+    return res, reports
+
+
+def contact_measures(rep):
+    """Peak lambda (MPa), load-weighted half-width a = 2 sqrt(<x^2>_lambda) (mm, exact for a Hertz profile,
+    continuous in the solution), indentation (obstacle displacement, mm)."""
+    prof = rep["profile"]
+    X, lam = prof[:, 0], prof[:, 4]
+    w = np.clip(lam, 0, None)
+    a = 2 * np.sqrt(np.trapezoid(w * X ** 2, X) / np.trapezoid(w, X))
+    return lam.max(), a, -rep["obstacle_d"][1]
+
+
+def test_traction_and_pressure_are_smooth():
+    """No facet-to-facet oscillation of lambda or pi along the surface (<= 1 % of the peak after removing
+    the smooth trend), at the end of the ramp and late in the creep; the Hertz profile too."""
+    res, reports = indentation(**{"time.segments": [{"end": 1e-3, "steps": 10},
+                                                    {"end": 10.0, "dt0": 2e-4, "growth": 1.5, "dt_max": 5.0}]})
+    for t in (1e-3, 10.0):
+        rep = reports[min(reports, key=lambda s: abs(s - t))]
+        prof = rep["profile"]
+        active = prof[:, 8] > 0
+        dev_l = smooth_trend_deviation(prof[:, 0], prof[:, 4], active)
+        dev_p = smooth_trend_deviation(prof[:, 0], prof[:, 5], active)
+        print(f"t = {t:g} s: lambda deviation from trend {dev_l:.2e}, pi {dev_p:.2e} of the peak "
+              f"({int(active.sum())} contact nodes)")
+        assert dev_l <= 0.01 and dev_p <= 0.01
+    _, X, lam, _, _ = _hertz(100, 50, 1.06)
+    dev = smooth_trend_deviation(X, lam, lam > 0)
+    print(f"Hertz: lambda deviation from trend {dev:.2e}")
+    assert dev <= 0.01
+
+
+def test_biphasic_limits_undrained_and_drained():
+    """Right after the 1 ms ramp the layer responds as an incompressible elastic solid (k -> 0: the
+    undrained limit of the same mixture); at equilibrium as the drained elastic solid (k -> infinity).
+    Both within 2 % in peak traction, half-width and indentation."""
+    k = 7.6e-3
+    perm = lambda kk: {"model": "constant", "k": kk}  # noqa: E731
+    ramp_only = [{"end": 1e-3, "steps": 10}]
+    _, fast = indentation(**{"time.segments": ramp_only})
+    _, undrained = indentation(**{"time.segments": ramp_only, "bodies.cartilage.permeability": perm(k * 1e-9)})
+    long = [{"end": 1e-3, "steps": 10}, {"end": 4000.0, "dt0": 2e-4, "growth": 1.6, "dt_max": 500.0}]
+    _, creep = indentation(**{"time.segments": long})
+    _, drained = indentation(**{"time.segments": ramp_only, "bodies.cartilage.permeability": perm(k * 1e9)})
+    pairs = (("end of ramp vs undrained", fast[max(fast)], undrained[max(undrained)]),
+             ("equilibrium vs drained", creep[max(creep)], drained[max(drained)]))
+    for label, a, b in pairs:
+        ma, mb = contact_measures(a), contact_measures(b)
+        rel = np.abs(np.array(ma) / np.array(mb) - 1)
+        print(f"{label}: peak {ma[0]:.4f}/{mb[0]:.4f} MPa, half-width {ma[1]:.4f}/{mb[1]:.4f} mm, "
+              f"indentation {ma[2]:.5f}/{mb[2]:.5f} mm; relative differences {rel}")
+        assert np.all(rel <= 0.02)
+    fls = fast[max(fast)]["fluid_load_support"]
+    print(f"fluid load support at the end of the ramp: {fls:.3f}")
+    assert 0.8 < fls < 1.0
+
+
+def test_newton_quadratic_once_active_set_settles():
+    """Large-deformation indentation: once the active set stops changing, the last Newton iterations
+    converge quadratically; the number of active-set changes per step is reported in history.csv."""
+    res, reports = indentation(**{
+        "formulation.kinematics": "large",
+        "bodies.cartilage.solid": {"model": "neo_hookean", "E": 0.675, "nu": 0.125},
+        "time.segments": [{"end": 1e-3, "steps": 5}, {"end": 1.0, "dt0": 1e-2, "growth": 2.0}]})
+    from cartilage_contact.solver import convergence_rate
+
+    changes = [r["row"]["active_set_changes"] for r in reports.values()]
+    rates = [convergence_rate(n) for n in res.newton]
+    settled = [q for q, c in zip(rates, changes) if np.isfinite(q) and c == 0]
+    print(f"active-set changes per step {changes}; observed orders {np.round(rates, 2)}")
+    assert any(c > 0 for c in changes) and changes[-1] == 0
+    assert settled and np.median(settled) >= 1.8
