@@ -452,7 +452,9 @@ class RigidContact:
         force = self._resultant(x, lam, d)
         fluid = self._resultant(x, pi, d)
         fls = float(np.dot(fluid, force) / np.dot(force, force)) if np.dot(force, force) > 0 else 0.0
-        width = self.comm.allreduce(float(np.sum(s.area[:k][lam[:k] > 0])))
+        lam_max = self.comm.allreduce(float(lam[:k].max()) if k else 0.0, op=MPI.MAX)
+        loaded = lam[:k] > 1e-10 * lam_max          # round-off multipliers do not count as contact
+        width = self.comm.allreduce(float(np.sum(s.area[:k][loaded])))
         prof = np.column_stack([s.X[:k], x[:k], lam[:k], pi[:k], gap, np.einsum("ji,ji->j", W[:k], s.N[:k]),
                                 active.astype(float)])
         prof = np.concatenate(self.comm.allgather(prof))

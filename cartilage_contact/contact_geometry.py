@@ -429,6 +429,10 @@ def _quad_newton(xs, xe, u, v, w):
         dv = -(a11 * g2 - k12 * g1) / det
         step = max(abs(du), abs(dv))
         if step < 1e-13:
+            # take the last (tiny) step too: it decides on which side of an edge xi lies
+            u += du
+            v += dv
+            rr = _quad_eval(xe, xs, u, v, w)
             converged = True
             break
         if step > 0.5:

@@ -1,17 +1,21 @@
-"""Main demo: the biphasic solver on its verification cases, with pictures.
+"""Main demo: the paper's first example and the bulk solver's verification, with pictures.
 
     scripts/cc-env demo [--out DIR]                         (default DIR: results/main_demo)
     scripts/cc-env mpirun -n 2 python3 demos/main_demo.py   (same outputs)
 
-1. Confined compression creep (demos/confined_creep.toml) against the Terzaghi series: settlement and pore
+1. A rigid impermeable cylinder on a biphasic cartilage layer (demos/cylinder_indentation.toml; Chen, Chen &
+   Hisada 2005, example 1): contact traction and fluid pressure along the surface, fluid load support over
+   time, the flux field after the ramp (cylinder_*.png; demos/cylinder_indentation.py).
+2. Confined compression creep (demos/confined_creep.toml) against the Terzaghi series: settlement and pore
    pressure profiles (creep_settlement.png, creep_pressure.png).
-2. A footing on a large-deformation neo-Hookean layer (demos/footing.toml, loaded over 1 s, held): the
+3. A footing on a large-deformation neo-Hookean layer (demos/footing.toml, loaded over 1 s, held): the
    deformed layer coloured by pore pressure with the relative fluid flux (footing_*.png).
 Each run folder holds summary.json, history.csv and fields (VTX for ParaView, npz for the pictures).
 """
 
 import argparse
 import os
+import sys
 import time
 
 import numpy as np
@@ -21,6 +25,7 @@ from cartilage_contact import analytic, post, scene as scenes
 from cartilage_contact.run import run
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
 
 
 def creep(out, comm):
@@ -115,6 +120,9 @@ def main():
     t0 = time.perf_counter()
     if comm.rank == 0:
         os.makedirs(args.out, exist_ok=True)
+    import cylinder_indentation
+
+    cylinder_indentation.main(args.out, comm)
     creep(args.out, comm)
     footing(args.out, comm)
     if comm.rank == 0:

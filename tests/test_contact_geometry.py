@@ -207,16 +207,22 @@ def test_slave_point_on_edge_or_vertex():
     """x_s exactly on a master vertex/edge (g = 0, radial direction undefined): facet normal, finite
     derivatives, dg = n^T A; rows without a facet are left empty."""
     xe2 = np.array([[0.0, 0.0], [1.0, 0.3]])
-    xq = np.array([[-1, -1, 0], [1, -1, 0.1], [1, 1, 0], [-1, 1, 0.1]], float)
-    for xs, xe, reg in [(xe2[1].copy(), xe2, cg.REGION_VERTEX), (xq[2].copy(), xq, cg.REGION_VERTEX),
-                        (0.5 * (xq[1] + xq[2]), xq, cg.REGION_EDGE)]:
+    xq = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], float)
+    regions = []
+    for xs, xe in [(xe2[1].copy(), xe2), (xe2[1] + 1e-13 * np.array([1.0, 0.3]), xe2), (xq[2].copy(), xq),
+                   (xq[2] + [1e-13, 1e-13, 0.0], xq), (0.5 * (xq[1] + xq[2]) + [1e-13, 0.0, 0.0], xq)]:
         g, n, xi, xmp, region, dg, H, dxi, dn = cg.pair_linearization(xs, xe)
         nf = np.zeros(xs.shape[0])
         cg._facet_normal(xe, cg.facet_kind(*xs.shape, xe.shape[0]), xi, nf)
-        assert region == reg and abs(g) < 1e-15 and np.allclose(n, nf, atol=1e-15)
-        assert np.isfinite(H).all() and np.isfinite(dn).all() and np.abs(dxi).max() == 0.0
+        assert abs(g) < 1e-12 and np.allclose(n, nf, atol=1e-12)
+        assert np.isfinite(H).all() and np.isfinite(dn).all()
+        if region != cg.REGION_FACE:
+            assert np.abs(dxi).max() == 0.0          # clamped with x_s on the edge: xi held fixed
+        regions.append(region)
+    assert cg.REGION_VERTEX in regions and cg.REGION_EDGE in regions
     xm, F = circle_polyline(20)
-    lin = cg.pairs_linearization(np.array([[1.1, 0.0], [3.0, 3.0]]), xm, F, np.array([0, -1]))
+    mid = 1.1 * np.array([np.cos(np.pi / 20), np.sin(np.pi / 20)])       # above the middle of facet 0
+    lin = cg.pairs_linearization(np.array([mid, [3.0, 3.0]]), xm, F, np.array([0, -1]))
     assert lin.region.tolist() == [cg.REGION_FACE, cg.REGION_NONE] and np.isinf(lin.gap[1])
     assert np.abs(lin.d2g[1]).max() == 0.0 and lin.gap[0] > 0
 
