@@ -599,40 +599,50 @@ def suggest_cell_size(bbox_min, bbox_max, radius):
 
 
 @numba.njit(cache=True)
+def _facet_cells(bmin, bmax, f, origin, cs, dims, lo, hi):
+    """Cell index range [lo, hi] (per axis, clamped to the grid) of facet f's bounding box."""
+    for j in range(bmin.shape[1]):
+        lo[j] = int(min(max(np.floor((bmin[f, j] - origin[j]) / cs), 0.0), dims[j] - 1.0))
+        hi[j] = int(min(max(np.floor((bmax[f, j] - origin[j]) / cs), 0.0), dims[j] - 1.0))
+
+
+@numba.njit(cache=True)
 def _bucket_fill(bmin, bmax, origin, cs, dims):
-    """CSR cell -> facets: each facet is listed in every cell its bounding box overlaps (count, then fill)."""
-    nf, d = bmin.shape
+    """CSR cell -> facets: each facet is listed in every cell its bounding box overlaps. Count, prefix sum,
+    fill with start[] as the cursor, shift back: no temporaries besides the output (large fresh arrays cost
+    page faults comparable to the whole search)."""
+    nf = bmin.shape[0]
     ncell = dims[0] * dims[1] * dims[2]
-    rng = np.zeros((nf, 6), np.int64)       # cell range per facet, computed once (lo xyz, hi xyz)
     start = np.zeros(ncell + 1, np.int64)
+    lo = np.zeros(3, np.int64)
+    hi = np.zeros(3, np.int64)
     for f in range(nf):
-        for j in range(d):
-            fa = np.floor((bmin[f, j] - origin[j]) / cs)
-            fb = np.floor((bmax[f, j] - origin[j]) / cs)
-            rng[f, j] = int(min(max(fa, 0.0), dims[j] - 1.0))
-            rng[f, 3 + j] = int(min(max(fb, 0.0), dims[j] - 1.0))
-        for iz in range(rng[f, 2], rng[f, 5] + 1):
-            for iy in range(rng[f, 1], rng[f, 4] + 1):
-                for ix in range(rng[f, 0], rng[f, 3] + 1):
+        _facet_cells(bmin, bmax, f, origin, cs, dims, lo, hi)
+        for iz in range(lo[2], hi[2] + 1):
+            for iy in range(lo[1], hi[1] + 1):
+                for ix in range(lo[0], hi[0] + 1):
                     start[ix + dims[0] * (iy + dims[1] * iz) + 1] += 1
     for c in range(ncell):
         start[c + 1] += start[c]
     items = np.empty(start[ncell], np.int64)
-    fill = start[:-1].copy()
     for f in range(nf):
-        for iz in range(rng[f, 2], rng[f, 5] + 1):
-            for iy in range(rng[f, 1], rng[f, 4] + 1):
-                for ix in range(rng[f, 0], rng[f, 3] + 1):
+        _facet_cells(bmin, bmax, f, origin, cs, dims, lo, hi)
+        for iz in range(lo[2], hi[2] + 1):
+            for iy in range(lo[1], hi[1] + 1):
+                for ix in range(lo[0], hi[0] + 1):
                     c = ix + dims[0] * (iy + dims[1] * iz)
-                    items[fill[c]] = f
-                    fill[c] += 1
+                    items[start[c]] = f
+                    start[c] += 1
+    for c in range(ncell, 0, -1):    # start[c] is now the end of cell c: shift back
+        start[c] = start[c - 1]
+    start[0] = 0
     return start, items
 
 
 def build_bucket_grid(facet_bbox_min, facet_bbox_max, cell_size, max_cells=None):
     """Uniform bucket grid over the master facets' bounding boxes (each facet listed in every cell its box
     overlaps). cell_size in mm, ~ the largest facet size plus the search radius (``suggest_cell_size``).
-    The grid is capped at max_cells cells (default max(16 num_facets, 4096)) by enlarging the cells, so
+    The grid is capped at max_cells cells (default max(8 num_facets, 4096)) by enlarging the cells, so
     a small cell_size over a large domain cannot blow up memory. Returns a BucketGrid.
     """
     bmin = _f64(facet_bbox_min)
@@ -649,7 +659,7 @@ def build_bucket_grid(facet_bbox_min, facet_bbox_max, cell_size, max_cells=None)
     else:
         origin = bmin.min(axis=0)
         extent = bmax.max(axis=0) - origin
-    cap = max(16 * nf, 4096) if max_cells is None else max(int(max_cells), 1)
+    cap = max(8 * nf, 4096) if max_cells is None else max(int(max_cells), 1)
     while True:
         dims_f = np.floor(extent / cs) + 1.0
         ncell = float(np.prod(dims_f))
@@ -666,12 +676,13 @@ def build_bucket_grid(facet_bbox_min, facet_bbox_max, cell_size, max_cells=None)
 def candidates_kernel(points, origin, cell_size, dims, cell_start, cell_items, bmin, bmax, radius):
     """CSR (offsets (num_points + 1,), indices) of the facets whose bounding box inflated by radius contains
     each point. Visits only the grid cells overlapping [p - radius, p + radius]; a per-facet stamp removes
-    the duplicates of facets registered in several cells. One pass into a buffer that doubles when full."""
+    the duplicates of facets registered in several cells. One pass into a generous buffer (16 per point,
+    doubled if ever full) returned as a view: only the pages used are touched."""
     n, d = points.shape
     nf = bmin.shape[0]
     stamp = np.full(nf, -1, np.int64)
     offsets = np.zeros(n + 1, np.int64)
-    buf = np.empty(max(16, 4 * n), np.int64)
+    buf = np.empty(max(64, 16 * n), np.int64)
     pos = 0
     lo = np.zeros(3, np.int64)
     hi = np.zeros(3, np.int64)
@@ -715,7 +726,7 @@ def candidates_kernel(points, origin, cell_size, dims, cell_start, cell_items, b
                             buf[pos] = f
                             pos += 1
     offsets[n] = pos
-    return offsets, buf[:pos].copy()
+    return offsets, buf[:pos]
 
 
 def candidates(points, grid, radius):
