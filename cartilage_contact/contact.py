@@ -277,11 +277,11 @@ class RigidContact:
 
     # ---- global indices of the bulk unknowns at the slave nodes (set by the system)
     def bind(self, u_global, w_global):
-        """u_global/w_global: (ns, gdim) global indices in the bulk block layout of u and W at the nodes."""
-        self.u_global = np.asarray(u_global, dtype=PETSc.IntType)
-        self.w_global = np.asarray(w_global, dtype=PETSc.IntType)
+        """u_global/w_global: functions from local unrolled dofs of u / W to global rows of the bulk block."""
         gd = self.gdim
         idx = self.surface.nodes[:, None] * gd + np.arange(gd)[None, :]
+        self.u_global = np.asarray(u_global(idx), dtype=PETSc.IntType)
+        self.w_global = np.asarray(w_global(idx), dtype=PETSc.IntType)
         self._keep_u = self.u_bc_mask[idx]
         self._keep_w = self.w_bc_mask[idx]
         total_area = self.comm.allreduce(float(self.surface.area[:self.surface.n_owned].sum()))

@@ -174,3 +174,47 @@ def from_file(path, comm=MPI.COMM_WORLD, gdim=None):
             gdim = max(d for d, _ in gmsh.model.getEntities())
     gdim = comm.bcast(gdim, root=0)
     return _to_dolfinx(comm, gdim)
+
+
+def _rectangle(g, x0, y0, w, h, nx, ny, quads, grading=1.0):
+    """A structured rectangle in the gmsh geo kernel; returns (surface, bottom, right, top, left)."""
+    p = [g.addPoint(x0, y0, 0), g.addPoint(x0 + w, y0, 0), g.addPoint(x0 + w, y0 + h, 0), g.addPoint(x0, y0 + h, 0)]
+    lines = [g.addLine(p[0], p[1]), g.addLine(p[1], p[2]), g.addLine(p[2], p[3]), g.addLine(p[3], p[0])]
+    s = g.addPlaneSurface([g.addCurveLoop(lines)])
+    g.mesh.setTransfiniteCurve(lines[0], int(nx) + 1)
+    g.mesh.setTransfiniteCurve(lines[2], int(nx) + 1)
+    g.mesh.setTransfiniteCurve(lines[1], int(ny) + 1, "Progression", grading)
+    g.mesh.setTransfiniteCurve(lines[3], int(ny) + 1, "Progression", 1.0 / grading)
+    g.mesh.setTransfiniteSurface(s)
+    if quads:
+        g.mesh.setRecombine(2, s)
+    return (s, *lines)
+
+
+def two_layers(comm=MPI.COMM_WORLD, lower=(1.0, 1.0, 4, 4), upper=(1.0, 1.0, 4, 4), upper_x0=0.0, gap=0.0,
+               cell_type="quadrilateral"):
+    """Two stacked 2D layers whose meshes do not match at the interface: lower = (width, thickness, nx, ny) at
+    [0, width] x [0, thickness]; upper = (width, thickness, nx, ny) starting at x = upper_x0, a gap (mm) above
+    the lower layer. Lengths in mm. The layers share no nodes (two parts of one mesh).
+
+    Regions "lower", "upper"; boundaries "lower_bottom", "lower_top", "lower_left", "lower_right",
+    "upper_bottom", "upper_top", "upper_left", "upper_right".
+    """
+    for name, (w, h, nx, ny) in (("lower", lower), ("upper", upper)):
+        _check_positive(**{f"{name} width": w, f"{name} thickness": h, f"{name} nx": nx, f"{name} ny": ny})
+    if comm.rank == 0:
+        _start_gmsh("two_layers")
+        g = gmsh.model.geo
+        quads = cell_type == "quadrilateral"
+        lo = _rectangle(g, 0.0, 0.0, lower[0], lower[1], lower[2], lower[3], quads)
+        up = _rectangle(g, upper_x0, lower[1] + gap, upper[0], upper[1], upper[2], upper[3], quads)
+        g.synchronize()
+        tag = 1
+        for body, ents in (("lower", lo), ("upper", up)):
+            for side, line in zip(("bottom", "right", "top", "left"), ents[1:]):
+                gmsh.model.addPhysicalGroup(1, [line], tag, name=f"{body}_{side}")
+                tag += 1
+        gmsh.model.addPhysicalGroup(2, [lo[0]], 1, name="lower")
+        gmsh.model.addPhysicalGroup(2, [up[0]], 2, name="upper")
+        gmsh.model.mesh.generate(2)
+    return _to_dolfinx(comm, 2)

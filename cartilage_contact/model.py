@@ -23,6 +23,10 @@ def build_mesh(sc, comm=MPI.COMM_WORLD):
     if m["generator"] == "layer":
         return geometry.layer(comm, width=m["width"], thickness=m["thickness"], nx=m["nx"], ny=m["ny"],
                               cell_type=m["cell_type"], grading=m["grading"], load_width=m.get("load_width"))
+    if m["generator"] == "two_layers":
+        return geometry.two_layers(comm, lower=tuple(m[f"lower_{k}"] for k in ("width", "thickness", "nx", "ny")),
+                                   upper=tuple(m[f"upper_{k}"] for k in ("width", "thickness", "nx", "ny")),
+                                   upper_x0=m["upper_x0"], gap=m["gap"], cell_type=m["cell_type"])
     if m["generator"] == "slab":
         lx, ly = m["size"]
         return geometry.slab(comm, size=(lx, ly, m["thickness"]), cells=tuple(m["cells"]),
@@ -235,7 +239,7 @@ def build_model(sc, comm=MPI.COMM_WORLD, timers=None):
     residuals, r_int = physics.bulk_residuals(state, bodies, small, loads, fluid)
     unknowns = [state.u, state.W, state.p]
     jac = physics.jacobian_blocks(residuals, unknowns)
-    contact = _rigid_contact(sc, tm, spaces, state, bc_fields) if sc.get("contact") else None
+    contact = _contact(sc, tm, spaces, state, bc_fields) if sc.get("contact") else None
     system = BlockSystem(residuals, jac, unknowns, bcs, linear=small, options=sc["solver"], timers=timers,
                          constraint=contact)
     import time
@@ -247,17 +251,39 @@ def build_model(sc, comm=MPI.COMM_WORLD, timers=None):
     return Model(sc, tm, spaces, state, bcs, timed, system, reaction_form, tracked, timers, contact)
 
 
-def _rigid_contact(sc, tm, spaces, state, bc_fields):
-    """The contact plug-in of the scene's [[contact]] entry (one rigid obstacle)."""
-    from cartilage_contact import contact as ct
-
+def _contact(sc, tm, spaces, state, bc_fields):
+    """The contact plug-in of the scene's [[contact]] entry: a rigid obstacle or a deformable pair."""
     if len(sc["contact"]) > 1:
         raise scenes.SceneError("contact: one [[contact]] pair per scene for now; remove the others")
     entry = sc["contact"][0]
+    for key in ("slave", "master"):
+        if key in entry and entry[key] not in tm.boundaries:
+            raise scenes.SceneError(f"contact[0].{key} = {entry[key]!r} is not a facet group of the mesh; the mesh "
+                                    f"has {sorted(tm.boundaries)}")
+    if "master" in entry:
+        return _contact_pair(sc, entry, tm, spaces, state, bc_fields)
+    return _rigid_contact(sc, entry, tm, spaces, state, bc_fields)
+
+
+def _contact_pair(sc, entry, tm, spaces, state, bc_fields):
+    from cartilage_contact import contact as ct
+    from cartilage_contact import contact_pair as cp
+
+    slave = cp.global_surface(tm, spaces.V, entry["slave"])
+    master = cp.global_surface(tm, spaces.V, entry["master"])
+    h = float(np.mean(slave.L0))
+    E = max(b["solid"]["E"] for b in sc["bodies"].values())
+    return cp.ContactPair(slave, master, entry["method"], entry.get("complementarity_scale") or E / h,
+                          state.u, state.W, state.dt, ct.bc_keep_mask(bc_fields["u"], spaces.V),
+                          ct.bc_keep_mask(bc_fields["W"], spaces.W),
+                          entry.get("search_radius") or 2.0 * max(float(np.max(slave.L0)), float(np.max(master.L0))))
+
+
+def _rigid_contact(sc, entry, tm, spaces, state, bc_fields):
+    """A rigid obstacle against the slave surface."""
+    from cartilage_contact import contact as ct
+
     name = entry["slave"]
-    if name not in tm.boundaries:
-        raise scenes.SceneError(f"contact[0].slave = {name!r} is not a facet group of the mesh; the mesh has "
-                                f"{sorted(tm.boundaries)}")
     gdim = tm.mesh.geometry.dim
     comm = tm.mesh.comm
     surface = ct.slave_surface(tm, spaces.V, name)

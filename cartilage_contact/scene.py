@@ -92,7 +92,7 @@ class Table:
 MECHANICAL_TYPES = ("bone", "fixed", "symmetry", "displacement", "traction", "pressure")
 FLUID_TYPES = ("bone", "symmetry", "impermeable", "fluid_pressure", "drained")
 VALUE_TYPES = ("displacement", "traction", "pressure", "fluid_pressure")
-MESH_DIMENSION = {"layer": 2, "slab": 3}
+MESH_DIMENSION = {"layer": 2, "slab": 3, "two_layers": 2}
 
 
 # --------------------------------------------------------------------------------------------- rules
@@ -173,6 +173,10 @@ def _rule_paper_cells(scene, path):
 def _rule_contact_motion(entry, path):
     """`control` and `value` have one entry per component of the obstacle's translation; each control is
     displacement or force."""
+    if "control" not in entry or "value" not in entry:
+        if ("control" in entry) != ("value" in entry):
+            _fail(f"{path}: give control and value together")
+        return
     for i, c in enumerate(entry["control"]):
         if c not in ("displacement", "force"):
             _fail(f"{path}.control[{i}] = {_show(c)}: must be 'displacement' (prescribed, mm) or 'force' "
@@ -183,18 +187,31 @@ def _rule_contact_motion(entry, path):
 
 
 def _rule_contact_scene(scene, path):
-    """Contact needs the paper's elements (Lagrange Q1 u and W share the surface nodes with the multipliers)
-    and vectors of the mesh dimension."""
+    """Contact needs the paper's elements (Lagrange Q1 u and W share the surface nodes with the multipliers);
+    each pair names exactly one of obstacle (rigid) or master (deformable); vectors have the mesh dimension."""
     dim = MESH_DIMENSION.get(scene["mesh"]["generator"])
     for j, entry in enumerate(scene.get("contact", [])):
         if scene["formulation"]["elements"] != "paper":
             _fail(f"contact[{j}]: contact needs formulation.elements = 'paper' (Q1-Q1-DG0: the multipliers live "
                   "on the surface nodes of u and W); set it")
+        if ("obstacle" in entry) == ("master" in entry):
+            _fail(f"contact[{j}]: give either obstacle (a rigid obstacle) or master (the facet group of the "
+                  "other deformable body), exactly one")
+        if "master" in entry:
+            if entry["master"] == entry["slave"]:
+                _fail(f"contact[{j}].master = {_show(entry['master'])}: must differ from slave")
+            if "control" in entry:
+                _fail(f"contact[{j}]: control/value move a rigid obstacle; a deformable pair takes none (load the "
+                      "bodies through [[boundary]] entries)")
+            continue
+        if "control" not in entry:
+            _fail(f"contact[{j}]: a rigid obstacle needs control and value (its prescribed displacement or "
+                  "applied force per component)")
         if dim and len(entry["control"]) != dim:
             _fail(f"contact[{j}].control = {_show(entry['control'])}: a {scene['mesh']['generator']} mesh is "
                   f"{dim}D; give {dim} components")
-        ob = entry["obstacle"]
         for key in ("centre", "point", "normal"):
+            ob = entry["obstacle"]
             if key in ob and dim and len(ob[key]) != dim:
                 _fail(f"contact[{j}].obstacle.{key} = {_show(ob[key])}: needs {dim} components ({dim}D mesh)")
 
@@ -225,6 +242,9 @@ SCHEMA = Table(doc="the top level of a scene file",
                      "cell region cartilage",
             "slab": "3D box lx x ly x thickness (z up); facet groups bottom, top, x0, x1, y0, y1; "
                     "cell region cartilage",
+            "two_layers": "two stacked 2D layers with non-matching meshes (contact between them); regions lower, "
+                          "upper; facet groups lower_bottom, lower_top, lower_left, lower_right, upper_bottom, "
+                          "upper_top, upper_left, upper_right",
             "file": "gmsh .msh file; its physical groups name the cell regions and facet groups"}),
         "width": Key("number", "width of the layer (x)", "mm", default=1.0, check="> 0", **_ONLY_LAYER),
         "thickness": Key("number", "thickness of the layer or slab (y in 2D, z in 3D)", "mm", required=True,
@@ -236,13 +256,25 @@ SCHEMA = Table(doc="the top level of a scene file",
                     **_ONLY_SLAB),
         "cells": Key("integer[3]", "cells [nx, ny, nz] of the slab, nz through the thickness", default=[2, 2, 8],
                      check=">= 1", **_ONLY_SLAB),
-        "cell_type": Key("string", "cell shape", switch="generator", only=("layer", "slab"),
-                         default=Per(layer="quadrilateral", slab="hexahedron"),
-                         allowed=Per(layer=("quadrilateral", "triangle"), slab=("hexahedron", "tetrahedron"))),
+        "cell_type": Key("string", "cell shape", switch="generator", only=("layer", "slab", "two_layers"),
+                         default=Per(layer="quadrilateral", slab="hexahedron", two_layers="quadrilateral"),
+                         allowed=Per(layer=("quadrilateral", "triangle"), slab=("hexahedron", "tetrahedron"),
+                                     two_layers=("quadrilateral", "triangle"))),
         "grading": Key("number", "ratio of successive cell heights through the layer; > 1 refines toward the top",
                        "dimensionless", default=1.0, check="> 0", **_ONLY_LAYER),
         "load_width": Key("number", "width of the loaded part of the top, from the left edge (a whole number "
                           "of cells); splits top into top_load and top_free", "mm", check="> 0", **_ONLY_LAYER),
+        **{f"{body}_{key}": Key(kind, f"{what} of the {body} layer", unit, required=True, check=check,
+                                switch="generator", only=("two_layers",))
+           for body in ("lower", "upper")
+           for key, kind, what, unit, check in (("width", "number", "width (x)", "mm", "> 0"),
+                                                ("thickness", "number", "thickness (y)", "mm", "> 0"),
+                                                ("nx", "integer", "cells across", "", ">= 1"),
+                                                ("ny", "integer", "cells through the thickness", "", ">= 1"))},
+        "upper_x0": Key("number", "x of the upper layer's left edge", "mm", default=0.0, switch="generator",
+                        only=("two_layers",)),
+        "gap": Key("number", "initial gap between the layers", "mm", default=0.0, check=">= 0",
+                   switch="generator", only=("two_layers",)),
         "file": Key("string", "gmsh mesh file, relative to the scene file's folder", required=True,
                     check="a .msh file", switch="generator", only=("file",)),
     }),
@@ -306,7 +338,15 @@ SCHEMA = Table(doc="the top level of a scene file",
                      "slave nodes)", many="list", rules=(_rule_ramp, _rule_contact_motion), keys={
         "slave": Key("string", "facet group of the mesh that meets the obstacle (the slave surface)",
                      required=True, check="non-empty"),
-        "obstacle": Table(doc="the rigid impermeable obstacle (the master surface)", required=True, keys={
+        "master": Key("string", "facet group of the other deformable body (the master surface), instead of "
+                      "an obstacle", check="non-empty"),
+        "method": Key("string", "discretization of a deformable pair", default="proposed", allowed={
+            "proposed": "contact work integrated over both surfaces (Chen, Chen & Hisada 2005): passes the "
+                        "contact patch test",
+            "nts": "conventional one-pass node-to-segment, concentrated forces at the slave nodes"}),
+        "search_radius": Key("number", "radius of the contact search around each node; default 2 facet sizes",
+                             "mm", check="> 0"),
+        "obstacle": Table(doc="the rigid impermeable obstacle (the master surface)", keys={
             "shape": Key("string", "shape of the obstacle", required=True, allowed={
                 "plane": "a plane through point with outward normal (toward the body)",
                 "circle": "a disc (2D) of radius about centre",
@@ -324,9 +364,10 @@ SCHEMA = Table(doc="the top level of a scene file",
         }),
         "control": Key("string[]", "per component of the obstacle's translation: 'displacement' (prescribed) "
                        "or 'force' (applied to the obstacle; the translation is then an unknown and the run "
-                       "starts from first touch)", required=True),
+                       "starts from first touch); rigid obstacles only"),
         "value": Key("number[]", "per component: the obstacle's displacement (mm) or the force applied to it "
-                     "(N; N per mm of thickness in plane strain), times amplitude", "mm or N", required=True),
+                     "(N; N per mm of thickness in plane strain), times amplitude; rigid obstacles only",
+                     "mm or N"),
         "amplitude": Key("amplitude", "time function [[t, a], ...] multiplying value, linear between points, "
                          "held after the last", "s, dimensionless", default=[[0.0, 1.0]], excludes="ramp"),
         "ramp": Key("number", "ramp time, shortcut for amplitude = [[0, 0], [ramp, 1]]", "s", check="> 0",
@@ -604,6 +645,8 @@ def _table(spec, given, path):
             elif sub.required:
                 what = {"list": "array of tables", "named": "table"}.get(sub.many, "table")
                 _fail(f"missing required {what} {p} ({sub.doc}); add {_header(sub, p)} to the scene")
+            elif sub.many == "" and any(isinstance(k, Key) and k.required and not k.only for k in sub.keys.values()):
+                pass     # an optional table with required keys is absent when not given (e.g. contact.obstacle)
             else:
                 out[name] = [] if sub.many == "list" else {} if sub.many == "named" else _table(sub, {}, p)
         else:

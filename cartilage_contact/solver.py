@@ -85,6 +85,8 @@ class BlockSystem:
         import dolfinx.cpp.la.petsc as cpp_petsc
 
         comm = self.A00.getComm()
+        # deformable pairs couple nodes of different bodies: their K_c entries lie outside the bulk pattern
+        self.A00.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, False)
         n_b = self.x_bulk.getLocalSize()
         n_z = con.n_local
         self.n_bulk = n_b
@@ -108,10 +110,15 @@ class BlockSystem:
         u, W = self.unknowns[0], self.unknowns[1]
         iss = cpp_petsc.create_index_sets([(f.function_space.dofmap.index_map, f.function_space.dofmap.index_map_bs)
                                            for f in self.unknowns])
-        gd = con.gdim
-        idx = con.surface.nodes[:, None] * gd + np.arange(gd)[None, :]
-        u_global = lg.apply(iss[0].indices[idx.ravel()].astype(np.int32)).reshape(-1, gd) if idx.size else idx
-        w_global = lg.apply(iss[1].indices[idx.ravel()].astype(np.int32)).reshape(-1, gd) if idx.size else idx
+        def to_global(field):
+            def apply(idx):
+                idx = np.asarray(idx)
+                if idx.size == 0:
+                    return idx.astype(np.int64)
+                return lg.apply(iss[field].indices[idx.ravel()].astype(np.int32)).reshape(idx.shape)
+            return apply
+
+        u_global, w_global = to_global(0), to_global(1)     # local unrolled dofs of u / W -> global rows
         con.bind(u_global, w_global)
 
     # ---- vector <-> Functions

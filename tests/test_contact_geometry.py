@@ -36,7 +36,7 @@ def cubed_sphere(n, R=1.0, triangles=False):
     for axis in range(3):
         for sign in (-1.0, 1.0):
             b, c = [a for a in range(3) if a != axis]
-            base = len(pts) // 1
+            base = len(pts)
             for i in range(n + 1):
                 for j in range(n + 1):
                     p = np.zeros(3)
@@ -133,7 +133,8 @@ def rand_segment_pairs(rng):
     out = []
     for _ in range(4):
         xa = rng.normal(size=2)
-        xb = xa + rng.uniform(0.5, 1.5) * np.array([np.cos(a := rng.uniform(0, 2 * np.pi)), np.sin(a)])
+        a = rng.uniform(0, 2 * np.pi)
+        xb = xa + rng.uniform(0.5, 1.5) * np.array([np.cos(a), np.sin(a)])
         t = xb - xa
         nrm = np.array([t[1], -t[0]]) / np.linalg.norm(t)
         for xi0, gap in [(rng.uniform(-0.8, 0.8), 0.3), (rng.uniform(-0.8, 0.8), -0.2), (1.5, 0.3),
@@ -631,7 +632,8 @@ def test_candidates_exact_bbox_set(radius):
     pts = rng.uniform(-1.5, 1.5, size=(600, 3))
     for max_cells in (None, 50):
         grid = cg.build_bucket_grid(bmin, bmax, 0.1, max_cells=max_cells)
-        assert grid.cell_start.shape[0] - 1 <= (max_cells or np.inf) or max_cells is None
+        if max_cells is not None:
+            assert grid.cell_start.shape[0] - 1 <= max_cells and grid.cell_size > 0.1
         off, idx = cg.candidates(pts, grid, radius)
         inside = ((pts[:, None, :] >= bmin[None] - radius) & (pts[:, None, :] <= bmax[None] + radius)).all(-1)
         for i in range(pts.shape[0]):
