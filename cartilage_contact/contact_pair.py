@@ -247,7 +247,9 @@ class ContactPair:
     def update_active(self, geo):
         proj = geo["proj"]
         lam = geo["lam"]
-        found = proj.facet >= 0
+        # a slave node beyond the ends of the master surface has no partner: it stays inactive
+        found = np.array([proj.facet[j] >= 0 and not _beyond_end(proj, j, self.master, geo["xm"], geo["xs"])
+                          for j in range(len(proj.facet))], dtype=bool)
         active = found & (lam / self.c_n - proj.gap > 0)
         mine = self.slave.owner_here
         changed = self.comm.allreduce(int(np.any(active[mine] != self.active[mine])))
@@ -283,19 +285,9 @@ class ContactPair:
             out[i] = 0.5 * (1 - xi) * values[a] + 0.5 * (1 + xi) * values[b]
         return out
 
-    def _off_surface(self, back, i, geo=None):
-        """A master node projects off the slave surface when its closest point is a slave end node and the
-        node lies beyond that end (its unclamped local coordinate is outside [-1, 1])."""
-        if back.region[i] != cg.REGION_VERTEX:
-            return False
-        a, b = self.slave.facets[back.facet[i]]
-        end = a if back.xi[i, 0] < 0 else b
-        if not self.slave.ends[end]:
-            return False
-        xs, xm = self.state_geo["xs"], self.state_geo["xm"]
-        t = xs[b] - xs[a]
-        xi_raw = 2.0 * np.dot(xm[i] - xs[a], t) / np.dot(t, t) - 1.0
-        return abs(xi_raw) > 1.0 + 1e-9
+    def _off_surface(self, back, i):
+        """A master node projects off the slave surface (and carries nothing) when beyond its ends."""
+        return _beyond_end(back, i, self.slave, self.state_geo["xs"], self.state_geo["xm"])
 
     def _proposed_residual(self, geo, b, dt):
         s, m = self.slave, self.master
@@ -558,6 +550,22 @@ class ContactPair:
         return {"force": force, "contact_width": width, "fluid_load_support": fls,
                 "n_active": int(act.sum()), "profile": prof[np.argsort(prof[:, 0])],
                 "obstacle_d": np.zeros(2), "active_set_changes": self.changes_in_step}
+
+
+def _beyond_end(proj, i, target, x_target, x_points):
+    """Whether point i, projected on the target surface at a vertex, lies beyond an end of that surface
+    (its unclamped local coordinate on the picked end facet is outside [-1, 1])."""
+    if proj.facet[i] < 0:
+        return True
+    if proj.region[i] != cg.REGION_VERTEX:
+        return False
+    a, b = target.facets[proj.facet[i]]
+    end = a if proj.xi[i, 0] < 0 else b
+    if not target.ends[end]:
+        return False
+    t = x_target[b] - x_target[a]
+    xi_raw = 2.0 * np.dot(x_points[i] - x_target[a], t) / np.dot(t, t) - 1.0
+    return abs(xi_raw) > 1.0 + 1e-9
 
 
 # contact_geometry.pair_linearization returns (g, n, xi, x_m, region, dg, d2g, dxi, dn)

@@ -1,0 +1,102 @@
+"""Contact between deformable bodies: patch tests of the proposed method and NTS, tangents vs finite
+differences, the biphasic patch test."""
+
+import copy
+import os
+
+import numpy as np
+import pytest
+
+from conftest import TOP
+from test_contact_rigid import assembled_jacobian, fd_jacobian
+
+from cartilage_contact import analytic, scene as scenes
+from cartilage_contact.run import run
+
+P0 = 0.01   # MPa, the applied pressure of demos/patch_test.toml
+
+
+def patch_scene(method="proposed", lower_nx=5, upper_nx=7, upper_E=1.0, **changes):
+    data = scenes.load(os.path.join(TOP, "demos", "patch_test.toml"))
+    data = copy.deepcopy({k: v for k, v in data.items() if not k.startswith("_")})
+    data["mesh"].update(lower_nx=lower_nx, upper_nx=upper_nx)
+    data["contact"][0]["method"] = method
+    data["bodies"]["upper"]["solid"]["E"] = upper_E
+    for key, value in changes.items():
+        *path, last = key.split(".")
+        d = data
+        for p in path:
+            d = d[p]
+        d[last] = value
+    return scenes.validate(data)
+
+
+def final_profile(sc):
+    out = {}
+    res = run(sc, on_step=lambda m, t, row: out.update(rep=m.contact.report(m.system.z_full())),
+              log=lambda *a: None)
+    assert res.summary["status"] == "completed", res.summary["message"]
+    return res, out["rep"]["profile"]
+
+
+MESHES = [(5, 7, 1.0), (7, 5, 1.0), (4, 9, 1.0), (10, 3, 1.0), (5, 7, 10.0)]
+
+
+@pytest.mark.parametrize("lower_nx,upper_nx,upper_E", MESHES)
+def test_patch_test_proposed_exact_nts_not(lower_nx, upper_nx, upper_E):
+    """Uniform pressure through a non-matching interface: the proposed method transmits it exactly at every
+    slave node (<= 1e-8) with a uniform displacement; NTS shows its known error."""
+    errors = {}
+    for method in ("proposed", "nts"):
+        res, prof = final_profile(patch_scene(method, lower_nx, upper_nx, upper_E))
+        lam = prof[:, 4]
+        errors[method] = np.abs(lam / P0 - 1).max()
+        if method == "proposed":
+            # uniform field: every interface node of the slave sits at the same height, no lateral motion
+            assert np.ptp(prof[:, 3]) <= 1e-9 * abs(prof[0, 3])
+            assert np.abs(prof[:, 2] - prof[:, 0]).max() <= 1e-10
+            assert res.history[-1]["lower_bottom_Ry"] == pytest.approx(P0, rel=1e-10)
+    print(f"patch {lower_nx}/{upper_nx} cells, stiffness ratio {upper_E:g}: max |lambda/p - 1| proposed "
+          f"{errors['proposed']:.1e}, NTS {errors['nts']:.1e}")
+    assert errors["proposed"] <= 1e-8
+    assert errors["nts"] >= 0.01, "NTS is known to fail this patch test"
+
+
+def nudged_pair_state(method, kinematics):
+    """A converged pair under load, then nudged off equilibrium (Dirichlet dofs kept): for FD checks."""
+    sc = patch_scene(method, 5, 7, 1.0, **{
+        "formulation.kinematics": kinematics,
+        "bodies.lower.solid": {"model": "neo_hookean" if kinematics == "large" else "linear_elastic", "E": 1.0, "nu": 0.3},
+        "bodies.upper.solid": {"model": "neo_hookean" if kinematics == "large" else "linear_elastic", "E": 1.0, "nu": 0.3},
+        "time.segments": [{"end": 1.0, "steps": 1}]})
+    # a shear of the upper block makes the surfaces slide (0.05 mm, a third of a slave facet) and tilt
+    sc["boundary"] = [b for b in sc["boundary"] if not b["name"].startswith("upper_")] + [
+        {"name": "upper_top", "type": "displacement", "value": [0.05, -0.02], "amplitude": [[0.0, 1.0]]}]
+    res = run(sc, log=lambda *a: None)
+    assert res.summary["status"] == "completed", res.summary["message"]
+    model = res.model
+    con, system = model.contact, model.system
+    rng = np.random.default_rng(3)
+    u, W = model.state.u.x.array, model.state.W.x.array
+    u += 2e-3 * rng.standard_normal(u.shape) * con.u_bc_mask
+    W += 1e-2 * rng.standard_normal(W.shape) * con.w_bc_mask
+    system.z = system.z * (1 + 0.05 * rng.standard_normal(system.z.shape))
+    return model
+
+
+@pytest.mark.parametrize("method,kinematics", [("proposed", "large"), ("nts", "large"), ("proposed", "small_strain")])
+def test_pair_tangent_matches_finite_differences(method, kinematics):
+    model = nudged_pair_state(method, kinematics)
+    con, system = model.contact, model.system
+    x = system.functions_to_vector(system.x.duplicate())
+    J = assembled_jacobian(system, x)
+    active = con.active.copy()
+    assert active[con.owned_nodes].sum() >= 3
+    cols = np.unique(np.concatenate([con.u_s.ravel(), con.u_m.ravel(), con.w_s.ravel(), con.w_m.ravel(),
+                                     system.n_bulk + np.arange(con.n_local)]))
+    Jfd = fd_jacobian(system, x, cols, eps=1e-7)
+    assert np.array_equal(con.active, active), "the finite differences must not switch the active set"
+    Jc = J[:, cols]
+    err = np.abs(Jc - Jfd).max() / np.abs(Jc).max()
+    print(f"pair {method}/{kinematics}: max |J - J_fd| / max |J| = {err:.2e} over {len(cols)} columns")
+    assert err <= 1e-6
