@@ -100,3 +100,54 @@ def test_pair_tangent_matches_finite_differences(method, kinematics):
     err = np.abs(Jc - Jfd).max() / np.abs(Jc).max()
     print(f"pair {method}/{kinematics}: max |J - J_fd| / max |J| = {err:.2e} over {len(cols)} columns")
     assert err <= 1e-6
+
+
+def test_biphasic_patch_test_matches_single_slab():
+    """Two stacked biphasic slabs (non-matching interface, 2 and 3 cells across) in confined compression
+    creep match the single slab of the same total thickness to within the single slab's own error against
+    Terzaghi; the contact fluid pressure is the pore pressure of the series at the interface; the normal
+    flux is continuous across it (enforced at the slave nodes)."""
+    E, nu, k, p0 = 0.675, 0.125, 7.6e-3, 0.01
+    HA = analytic.aggregate_modulus(E, nu)
+    T = analytic.consolidation_time(1.0, HA, k)
+    segments = [{"end": 0.3 * T, "dt0": 1e-2, "growth": 1.3, "dt_max": 4.0}]
+    mat = {"solid": {"model": "linear_elastic", "E": E, "nu": nu}, "permeability": {"model": "constant", "k": k}}
+    two = scenes.validate({
+        "mesh": {"generator": "two_layers", "lower_width": 0.2, "lower_thickness": 0.5, "lower_nx": 2,
+                 "lower_ny": 10, "upper_width": 0.2, "upper_thickness": 0.5, "upper_nx": 3, "upper_ny": 10},
+        "formulation": {"kinematics": "small_strain", "elements": "paper"},
+        "bodies": {"lower": mat, "upper": mat},
+        "boundary": [{"name": "lower_bottom", "type": "bone"}] + [
+            {"name": f"{b}_{s}", "type": "symmetry"} for b in ("lower", "upper") for s in ("left", "right")] + [
+            {"name": "upper_top", "type": "pressure", "value": p0}],
+        "contact": [{"slave": "upper_bottom", "master": "lower_top", "method": "proposed"}],
+        "time": {"segments": segments}, "output": {"boundaries": ["upper_top"]}})
+    one = scenes.validate({
+        "mesh": {"generator": "layer", "width": 0.2, "thickness": 1.0, "nx": 2, "ny": 20},
+        "formulation": {"kinematics": "small_strain", "elements": "paper"},
+        "bodies": {"cartilage": mat},
+        "boundary": [{"name": "bottom", "type": "bone"}, {"name": "left", "type": "symmetry"},
+                     {"name": "right", "type": "symmetry"}, {"name": "top", "type": "pressure", "value": p0}],
+        "time": {"segments": segments}, "output": {"boundaries": ["top"]}})
+    profiles = []
+    res2 = run(two, on_step=lambda m, t, row: profiles.append((t, m.contact.report(m.system.z_full())["profile"])),
+               log=lambda *a: None)
+    res1 = run(one, log=lambda *a: None)
+    assert res2.summary["status"] == "completed", res2.summary["message"]
+    t = np.array([r["time"] for r in res1.history])
+    u1 = -np.array([r["top_uy"] for r in res1.history])
+    u2 = -np.array([r["upper_top_uy"] for r in res2.history])
+    ue = analytic.confined_creep_displacement(t, 1.0, HA, k, p0)
+    u_eq = p0 / HA
+    single_err = np.abs(u1 - ue).max() / u_eq
+    diff = np.abs(u2 - u1).max() / u_eq
+    # interface: pi against the series at z = 0.5 (all slave nodes in contact)
+    pi_err = max(np.abs(prof[:, 5] - analytic.confined_creep_pressure(0.5, tk, 1.0, HA, k, p0)).max() / p0
+                 for tk, prof in profiles)
+    print(f"biphasic patch: two slabs vs one {diff:.2e}, one vs Terzaghi {single_err:.2e} (of u_eq); contact "
+          f"fluid pressure vs series at the interface {pi_err:.2e} of the load; "
+          f"Newton {res2.summary['newton_iterations']}")
+    assert all(prof[:, 8].all() for _, prof in profiles), "the interface stays closed"
+    assert diff <= max(single_err, 1e-3)
+    assert single_err <= 0.01
+    assert pi_err <= 0.02
