@@ -151,3 +151,46 @@ def test_biphasic_patch_test_matches_single_slab():
     assert diff <= max(single_err, 1e-3)
     assert single_err <= 0.01
     assert pi_err <= 0.02
+
+
+def sliding_patch(method):
+    """A 1 mm block (7 cells) slid 1 mm (5 master facets) over a long block 1e5 times stiffer (its surface
+    stays flat, so the exact traction is the pressure) under a uniform pressure: the largest relative
+    deviation of the contact traction from the pressure, per step."""
+    mat = lambda E: {"solid": {"model": "linear_elastic", "E": E, "nu": 0.3},  # noqa: E731
+                     "permeability": {"model": "constant", "k": 1.0}}
+    slide = [[0.0, 0.0], [1.0, 1.0]]
+    sc = scenes.validate({
+        "mesh": {"generator": "two_layers", "lower_width": 3.0, "lower_thickness": 0.5, "lower_nx": 15,
+                 "lower_ny": 2, "upper_width": 1.0, "upper_thickness": 0.5, "upper_nx": 7, "upper_ny": 2,
+                 "upper_x0": 0.5},
+        "formulation": {"kinematics": "small_strain", "elements": "paper"},
+        "bodies": {"lower": mat(1e5), "upper": mat(1.0)},
+        "boundary": [{"name": "lower_bottom", "type": "fixed"},
+                     {"name": "lower_left", "type": "symmetry"}, {"name": "lower_right", "type": "symmetry"},
+                     {"name": "upper_left", "type": "displacement", "value": [1.0, "free"], "amplitude": slide},
+                     {"name": "upper_right", "type": "displacement", "value": [1.0, "free"], "amplitude": slide},
+                     {"name": "upper_top", "type": "pressure", "value": P0}],
+        "contact": [{"slave": "upper_bottom", "master": "lower_top", "method": method}],
+        "time": {"segments": [{"end": 1e6, "steps": 1}]},
+        "solver": {"rtol": 1e-12}, "output": {"boundaries": ["lower_bottom"]}})
+    # quasi-static sliding: the drained state at every step (dt huge), the slide amplitude over 1e6 s
+    sc["time"]["segments"] = [{"end": 1e6, "steps": 20}]
+    for b in sc["boundary"]:
+        if b["name"] in ("upper_left", "upper_right"):
+            b["amplitude"] = [[0.0, 0.0], [1e6, 1.0]]
+    errs = []
+    res = run(sc, on_step=lambda m, t, row: errs.append(
+        np.abs(m.contact.report(m.system.z_full())["profile"][:, 4] / P0 - 1).max()), log=lambda *a: None)
+    assert res.summary["status"] == "completed", res.summary["message"]
+    return np.array(errs), res
+
+
+def test_sliding_patch_traction_stays_uniform():
+    errs_p, res_p = sliding_patch("proposed")
+    errs_n, _ = sliding_patch("nts")
+    its = [r["newton_iterations"] for r in res_p.history[1:]]
+    print(f"sliding patch (1 mm over 5 master facets, 20 steps): max |lambda/p - 1| proposed {errs_p.max():.1e}, "
+          f"NTS {errs_n.max():.1e}; proposed Newton iterations per step {its}")
+    assert errs_p.max() <= 1e-4
+    assert len(errs_p) == 20
