@@ -250,7 +250,8 @@ class ContactPair:
         # a slave node beyond the ends of the master surface has no partner: it stays inactive
         found = np.array([proj.facet[j] >= 0 and not _beyond_end(proj, j, self.master, geo["xm"], geo["xs"])
                           for j in range(len(proj.facet))], dtype=bool)
-        active = found & (lam / self.c_n - proj.gap > 0)
+        # touching nodes (gap zero to round-off) count as active: a body resting on one node is supported
+        active = found & (lam / self.c_n - proj.gap > -1e-12 * self.h_ref)
         mine = self.slave.owner_here
         changed = self.comm.allreduce(int(np.any(active[mine] != self.active[mine])))
         self.active_changed = bool(changed)

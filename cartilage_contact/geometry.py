@@ -218,3 +218,66 @@ def two_layers(comm=MPI.COMM_WORLD, lower=(1.0, 1.0, 4, 4), upper=(1.0, 1.0, 4, 
         gmsh.model.addPhysicalGroup(2, [up[0]], 2, name="upper")
         gmsh.model.mesh.generate(2)
     return _to_dolfinx(comm, 2)
+
+
+def joint_2d(comm=MPI.COMM_WORLD, lower=(30.0, 1.0, 150, 5), radius=30.0, thickness=1.0, half_span=6.0,
+             bone=2.0, upper_cells=(70, 5, 3), x_centre=8.0, gap=0.0, cell_type="quadrilateral"):
+    """The paper's second example in 2D (lengths in mm): a flat cartilage layer lower = (length, thickness, nx,
+    ny) on bone, and above it a curved body: a cartilage layer `thickness` thick whose convex surface (radius
+    `radius`, centre above) faces down, spanning x_centre +- half_span, under a bone block reaching `bone`
+    above the layer's ends. upper_cells = (cells along the arc, through the cartilage, through the bone).
+    The meshes do not match. The lowest point of the arc starts `gap` above the lower layer.
+
+    Regions "lower", "upper_cartilage", "upper_bone". Boundaries "lower_bottom", "lower_top", "lower_left",
+    "lower_right", "upper_surface" (the convex contact surface), "upper_sides" (the cartilage layer's radial
+    ends), "upper_bone_sides", "upper_top" (the bone's flat top).
+    """
+    import math
+
+    _check_positive(radius=radius, thickness=thickness, half_span=half_span, bone=bone)
+    if half_span >= radius:
+        raise ValueError("half_span must be smaller than the radius")
+    if comm.rank == 0:
+        _start_gmsh("joint_2d")
+        g = gmsh.model.geo
+        quads = cell_type == "quadrilateral"
+        lo = _rectangle(g, 0.0, 0.0, lower[0], lower[1], lower[2], lower[3], quads)
+        cy = lower[1] + gap + radius                      # centre of the arcs
+        c = g.addPoint(x_centre, cy, 0)
+        ang = math.asin(half_span / radius)
+        def arc_point(r, sign):
+            return g.addPoint(x_centre + sign * r * math.sin(ang), cy - r * math.cos(ang), 0)
+        r_in, r_out = radius, radius - thickness          # contact surface; bone interface (closer to the centre)
+        a0, a1 = arc_point(r_in, -1), arc_point(r_in, 1)
+        b0, b1 = arc_point(r_out, -1), arc_point(r_out, 1)
+        inner = g.addCircleArc(a0, c, a1)
+        outer = g.addCircleArc(b1, c, b0)
+        side_r, side_l = g.addLine(a1, b1), g.addLine(b0, a0)
+        cart = g.addPlaneSurface([g.addCurveLoop([inner, side_r, outer, side_l])])
+        # bone block: from the outer arc to a flat top `bone` above the arc's highest point (its ends)
+        y_top = cy - r_out * math.cos(ang) + bone
+        t0, t1 = g.addPoint(x_centre - r_out * math.sin(ang), y_top, 0), g.addPoint(x_centre + r_out * math.sin(ang), y_top, 0)
+        bright, top, bleft = g.addLine(b1, t1), g.addLine(t1, t0), g.addLine(t0, b0)
+        bone_s = g.addPlaneSurface([g.addCurveLoop([-outer, bright, top, bleft])])
+        n_arc, n_cart, n_bone = (int(n) for n in upper_cells)
+        for ln in (inner, outer, top):
+            g.mesh.setTransfiniteCurve(ln, n_arc + 1)
+        for ln in (side_r, side_l):
+            g.mesh.setTransfiniteCurve(ln, n_cart + 1)
+        for ln in (bright, bleft):
+            g.mesh.setTransfiniteCurve(ln, n_bone + 1)
+        g.mesh.setTransfiniteSurface(cart)
+        g.mesh.setTransfiniteSurface(bone_s)
+        if quads:
+            g.mesh.setRecombine(2, cart)
+            g.mesh.setRecombine(2, bone_s)
+        g.synchronize()
+        groups = [("lower_bottom", [lo[1]]), ("lower_right", [lo[2]]), ("lower_top", [lo[3]]), ("lower_left", [lo[4]]),
+                  ("upper_surface", [inner]), ("upper_sides", [side_r, side_l]),
+                  ("upper_bone_sides", [bright, bleft]), ("upper_top", [top])]
+        for tag, (name, ents) in enumerate(groups, start=1):
+            gmsh.model.addPhysicalGroup(1, ents, tag, name=name)
+        for tag, (name, s) in enumerate((("lower", lo[0]), ("upper_cartilage", cart), ("upper_bone", bone_s)), start=1):
+            gmsh.model.addPhysicalGroup(2, [s], tag, name=name)
+        gmsh.model.mesh.generate(2)
+    return _to_dolfinx(comm, 2)

@@ -27,6 +27,11 @@ def build_mesh(sc, comm=MPI.COMM_WORLD):
         return geometry.two_layers(comm, lower=tuple(m[f"lower_{k}"] for k in ("width", "thickness", "nx", "ny")),
                                    upper=tuple(m[f"upper_{k}"] for k in ("width", "thickness", "nx", "ny")),
                                    upper_x0=m["upper_x0"], gap=m["gap"], cell_type=m["cell_type"])
+    if m["generator"] == "joint_2d":
+        return geometry.joint_2d(comm, lower=tuple(m[f"lower_{k}"] for k in ("width", "thickness", "nx", "ny")),
+                                 radius=m["radius"], thickness=m["upper_thickness"], half_span=m["half_span"],
+                                 bone=m["bone_thickness"], upper_cells=(m["upper_nx"], m["upper_ny"], m["bone_ny"]),
+                                 x_centre=m["x_centre"], gap=m["gap"], cell_type=m["cell_type"])
     if m["generator"] == "slab":
         lx, ly = m["size"]
         return geometry.slab(comm, size=(lx, ly, m["thickness"]), cells=tuple(m["cells"]),

@@ -92,7 +92,7 @@ class Table:
 MECHANICAL_TYPES = ("bone", "fixed", "symmetry", "displacement", "traction", "pressure")
 FLUID_TYPES = ("bone", "symmetry", "impermeable", "fluid_pressure", "drained")
 VALUE_TYPES = ("displacement", "traction", "pressure", "fluid_pressure")
-MESH_DIMENSION = {"layer": 2, "slab": 3, "two_layers": 2}
+MESH_DIMENSION = {"layer": 2, "slab": 3, "two_layers": 2, "joint_2d": 2}
 
 
 # --------------------------------------------------------------------------------------------- rules
@@ -219,6 +219,7 @@ def _rule_contact_scene(scene, path):
 # --------------------------------------------------------------------------------------------- the schema
 
 _ONLY_LAYER = dict(switch="generator", only=("layer",))
+_PAIRS = ("two_layers", "joint_2d")
 _ONLY_SLAB = dict(switch="generator", only=("slab",))
 
 _VALUE_KEY = Key(
@@ -245,6 +246,9 @@ SCHEMA = Table(doc="the top level of a scene file",
             "two_layers": "two stacked 2D layers with non-matching meshes (contact between them); regions lower, "
                           "upper; facet groups lower_bottom, lower_top, lower_left, lower_right, upper_bottom, "
                           "upper_top, upper_left, upper_right",
+            "joint_2d": "the paper's second example: a flat lower layer on bone and a curved upper body (cartilage "
+                        "layer under bone); regions lower, upper_cartilage, upper_bone; facet groups lower_bottom, "
+                        "lower_top, lower_left, lower_right, upper_surface, upper_sides, upper_bone_sides, upper_top",
             "file": "gmsh .msh file; its physical groups name the cell regions and facet groups"}),
         "width": Key("number", "width of the layer (x)", "mm", default=1.0, check="> 0", **_ONLY_LAYER),
         "thickness": Key("number", "thickness of the layer or slab (y in 2D, z in 3D)", "mm", required=True,
@@ -256,25 +260,37 @@ SCHEMA = Table(doc="the top level of a scene file",
                     **_ONLY_SLAB),
         "cells": Key("integer[3]", "cells [nx, ny, nz] of the slab, nz through the thickness", default=[2, 2, 8],
                      check=">= 1", **_ONLY_SLAB),
-        "cell_type": Key("string", "cell shape", switch="generator", only=("layer", "slab", "two_layers"),
-                         default=Per(layer="quadrilateral", slab="hexahedron", two_layers="quadrilateral"),
+        "cell_type": Key("string", "cell shape", switch="generator", only=("layer", "slab") + _PAIRS,
+                         default=Per(layer="quadrilateral", slab="hexahedron", two_layers="quadrilateral",
+                                     joint_2d="quadrilateral"),
                          allowed=Per(layer=("quadrilateral", "triangle"), slab=("hexahedron", "tetrahedron"),
-                                     two_layers=("quadrilateral", "triangle"))),
+                                     two_layers=("quadrilateral", "triangle"), joint_2d=("quadrilateral",))),
         "grading": Key("number", "ratio of successive cell heights through the layer; > 1 refines toward the top",
                        "dimensionless", default=1.0, check="> 0", **_ONLY_LAYER),
         "load_width": Key("number", "width of the loaded part of the top, from the left edge (a whole number "
                           "of cells); splits top into top_load and top_free", "mm", check="> 0", **_ONLY_LAYER),
         **{f"{body}_{key}": Key(kind, f"{what} of the {body} layer", unit, required=True, check=check,
-                                switch="generator", only=("two_layers",))
+                                switch="generator", only=only)
            for body in ("lower", "upper")
-           for key, kind, what, unit, check in (("width", "number", "width (x)", "mm", "> 0"),
-                                                ("thickness", "number", "thickness (y)", "mm", "> 0"),
-                                                ("nx", "integer", "cells across", "", ">= 1"),
-                                                ("ny", "integer", "cells through the thickness", "", ">= 1"))},
+           for key, kind, what, unit, check, only in (
+               ("width", "number", "width (x)", "mm", "> 0", ("two_layers",) if body == "upper" else _PAIRS),
+               ("thickness", "number", "thickness (y)", "mm", "> 0", _PAIRS),
+               ("nx", "integer", "cells across (along the arc for joint_2d)", "", ">= 1", _PAIRS),
+               ("ny", "integer", "cells through the thickness", "", ">= 1", _PAIRS))},
         "upper_x0": Key("number", "x of the upper layer's left edge", "mm", default=0.0, switch="generator",
                         only=("two_layers",)),
-        "gap": Key("number", "initial gap between the layers", "mm", default=0.0, check=">= 0",
-                   switch="generator", only=("two_layers",)),
+        "gap": Key("number", "initial gap between the layers (joint_2d: below the arc's lowest point)", "mm",
+                   default=0.0, check=">= 0", switch="generator", only=_PAIRS),
+        "radius": Key("number", "radius of the upper body's convex cartilage surface", "mm", default=30.0,
+                      check="> 0", switch="generator", only=("joint_2d",)),
+        "half_span": Key("number", "half of the upper body's extent in x", "mm", default=6.0, check="> 0",
+                         switch="generator", only=("joint_2d",)),
+        "x_centre": Key("number", "x of the upper body's axis (its lowest point) at t = 0", "mm", default=8.0,
+                        switch="generator", only=("joint_2d",)),
+        "bone_thickness": Key("number", "thickness of the upper body's bone above its cartilage ends", "mm",
+                              default=2.0, check="> 0", switch="generator", only=("joint_2d",)),
+        "bone_ny": Key("integer", "cells through the upper bone", default=3, check=">= 1", switch="generator",
+                       only=("joint_2d",)),
         "file": Key("string", "gmsh mesh file, relative to the scene file's folder", required=True,
                     check="a .msh file", switch="generator", only=("file",)),
     }),
