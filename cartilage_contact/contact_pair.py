@@ -199,9 +199,12 @@ class ContactPair:
             setattr(self, f"keep_u_{key}", comm.allreduce(keep_u - 1) + 1)
             setattr(self, f"keep_w_{key}", comm.allreduce(keep_w - 1) + 1)
 
+    FREEZE_AFTER = 8     # active-set changes within one Newton solve before the set is frozen for that solve
+
     def set_time(self, t):
         self.t = t
         self.changes_in_step = 0
+        self.frozen = False
 
     def initial_z(self):
         return np.zeros(self.n_local)
@@ -253,10 +256,18 @@ class ContactPair:
         # touching nodes (gap zero to round-off) count as active: a body resting on one node is supported
         active = found & (lam / self.c_n - proj.gap > -1e-12 * self.h_ref)
         mine = self.slave.owner_here
+        if getattr(self, "frozen", False):
+            # chattering guard: a node flipping back and forth at the contact edge (sliding over a master
+            # vertex) keeps its state for the rest of this solve; the next step decides it afresh
+            self.active_changed = False
+            return
         changed = self.comm.allreduce(int(np.any(active[mine] != self.active[mine])))
         self.active_changed = bool(changed)
         self.changes_in_step += self.active_changed
         self.active = active
+        if self.changes_in_step >= self.FREEZE_AFTER:
+            self.frozen = True
+            self.frozen_steps = getattr(self, "frozen_steps", 0) + 1
 
     # ------------------------------------------------------------------------------------- residual
     def residual(self, z_full, b_bulk, b_z):
@@ -550,7 +561,8 @@ class ContactPair:
         prof[:, 8] = act
         return {"force": force, "contact_width": width, "fluid_load_support": fls,
                 "n_active": int(act.sum()), "profile": prof[np.argsort(prof[:, 0])],
-                "obstacle_d": np.zeros(2), "active_set_changes": self.changes_in_step}
+                "obstacle_d": np.zeros(2), "active_set_changes": self.changes_in_step,
+                "frozen_steps": getattr(self, "frozen_steps", 0)}
 
 
 def _beyond_end(proj, i, target, x_target, x_points):

@@ -207,6 +207,13 @@ class BlockSystem:
             for M in (self.A00, self.B, self.C, self.Z):
                 M.assemble()
             self.A.assemble()
+            # New contact pairs (sliding) add nonzeros; the nest does not tell the LU that its pattern
+            # changed, so drop the factorization then: the next solve redoes the symbolic analysis.
+            nnz = sum(int(M.getInfo()["nz_used"]) for M in (self.A00, self.B, self.C, self.Z))
+            if nnz != getattr(self, "_nnz", None):
+                if getattr(self, "_nnz", None) is not None:
+                    self.snes.getKSP().getPC().reset()
+                self._nnz = nnz
             self.timers.add("contact", time.perf_counter() - t1)
 
     # ---- SNES set-up
@@ -280,6 +287,9 @@ class BlockSystem:
         ok = reason > 0
         if ok:
             self._scatter_to_functions(self.x)
+        else:
+            # a failed factorization leaves the PC failed: start the retried (shorter) step from a clean LU
+            self.snes.getKSP().getPC().reset()
         return ok, self.snes.getIterationNumber(), list(self.norms), reason
 
     def destroy(self):
