@@ -6,6 +6,7 @@ import os
 
 import numpy as np
 import pytest
+from mpi4py import MPI
 
 from conftest import TOP
 from test_contact_rigid import assembled_jacobian, fd_jacobian
@@ -194,3 +195,30 @@ def test_sliding_patch_traction_stays_uniform():
           f"NTS {errs_n.max():.1e}; proposed Newton iterations per step {its}")
     assert errs_p.max() <= 1e-4
     assert len(errs_p) == 20
+
+
+def test_two_layer_example_coarse():
+    """The paper's second example on a coarse mesh (demos/two_layer_sliding.toml, 60/30 cells): the proposed
+    method carries the full 1 N/mm and slides 2 mm at constant load; NTS chatters and stops early in the
+    loading ramp (the paper saw NTS diverge after 0.19 N)."""
+    import sys
+
+    sys.path.insert(0, os.path.join(TOP, "demos"))
+    import two_layer_sliding as demo
+
+    coarse = {"mesh.lower_nx": 60, "mesh.upper_nx": 30, "mesh.lower_ny": 3, "mesh.upper_ny": 3}
+    facts = demo.ramp_comparison(MPI.COMM_WORLD, **coarse)
+    assert facts["proposed"]["status"] == "completed"
+    assert facts["nts"]["status"] == "failed" and facts["nts"]["final_time"] < 0.0019
+    sc = demo.load_scene(**coarse, **{"time.segments": [{"end": 0.01, "steps": 10}, {"end": 0.21, "steps": 40}],
+                                      "output.fields": False})
+    res = run(sc, log=lambda *a: None)
+    its = [r["newton_iterations"] for r in res.history[11:]]
+    last = res.history[-1]
+    print(f"two layers (coarse): NTS stopped at {facts['nts']['final_time'] * 100:.4f} N/mm of 1; sliding 2 mm: "
+          f"Newton {np.mean(its):.2f} per step (max {max(its)}), cut-backs {res.summary['cutbacks']}, contact "
+          f"force {last['contact_Fy']:.6f} N/mm, fluid load support {last['fluid_load_support']:.3f}")
+    assert res.summary["status"] == "completed"
+    assert last["contact_Fy"] == pytest.approx(1.0, rel=1e-3)
+    assert last["fluid_load_support"] > 0.8
+    assert np.mean(its) <= 8
