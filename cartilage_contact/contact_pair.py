@@ -400,11 +400,7 @@ class ContactPair:
             rows = self.u_s[nodes].ravel()
             keep = self.keep_u_s[nodes].ravel()[:, None]
             # d r / d x: node b +ROT, node a -ROT, scaled by (M lam)_k
-            K = np.zeros((4, 4))
-            for k in range(2):
-                K[2 * k:2 * k + 2, 0:2] = -lk[k] * ROT
-                K[2 * k:2 * k + 2, 2:4] = lk[k] * ROT
-            A00.setValues(rows, self.u_s[nodes].ravel(), K * keep, addv=ADD)
+            A00.setValues(rows, self.u_s[nodes].ravel(), _segment_stiffness(lk) * keep, addv=ADD)
             Bl = np.einsum("kl,i->kil", MASS, nda).reshape(4, 2)
             B.setValues(rows, self.lam_index[nodes], Bl * keep, addv=ADD)
             Bp = dt * np.einsum("kl,i->kil", MASS, NdA).reshape(4, 2)
@@ -427,11 +423,7 @@ class ContactPair:
             keep = self.keep_u_m[nodes].ravel()[:, None]
             rows_w = self.w_m[nodes].ravel()
             keep_w = self.keep_w_m[nodes].ravel()[:, None]
-            K = np.zeros((4, 4))
-            for k in range(2):
-                K[2 * k:2 * k + 2, 0:2] = -lk[k] * ROT
-                K[2 * k:2 * k + 2, 2:4] = lk[k] * ROT
-            A00.setValues(rows, self.u_m[nodes].ravel(), K * keep, addv=ADD)
+            A00.setValues(rows, self.u_m[nodes].ravel(), _segment_stiffness(lk) * keep, addv=ADD)
             for l_local, i in enumerate(nodes):          # chain rule through lambda^m_i (and pi^m_i)
                 d = dval[i]
                 if d is None:
@@ -579,6 +571,15 @@ def _beyond_end(proj, i, target, x_target, x_points):
     t = x_target[b] - x_target[a]
     xi_raw = 2.0 * np.dot(x_points[i] - x_target[a], t) / np.dot(t, t) - 1.0
     return abs(xi_raw) > 1.0 + 1e-9
+
+
+def _segment_stiffness(lk):
+    """d r / d [x_a, x_b] (4 x 4) of the segment forces r_k = lk_k ROT (x_b - x_a)."""
+    K = np.zeros((4, 4))
+    for k in range(2):
+        K[2 * k:2 * k + 2, 0:2] = -lk[k] * ROT
+        K[2 * k:2 * k + 2, 2:4] = lk[k] * ROT
+    return K
 
 
 # contact_geometry.pair_linearization returns (g, n, xi, x_m, region, dg, d2g, dxi, dn)

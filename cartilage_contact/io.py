@@ -160,3 +160,12 @@ def write_contact_profile(folder, step, t, report, comm):
     header = f"# t = {t:.12g} s\n" + ",".join(profile_columns(gdim))
     np.savetxt(path + ".tmp", prof, delimiter=",", header=header, comments="", fmt="%.12g")
     os.replace(path + ".tmp", path)
+
+
+def read_contact_profile(path):
+    """(t, {column: array}) of a contact/step_NNNNNN.csv written by write_contact_profile."""
+    with open(path) as f:
+        t = float(f.readline().split("=")[1].split()[0])
+        names = f.readline().strip().split(",")
+    data = np.loadtxt(path, delimiter=",", skiprows=2, ndmin=2)
+    return t, {n: data[:, i] for i, n in enumerate(names)}

@@ -17,25 +17,17 @@ import os
 import numpy as np
 from mpi4py import MPI
 
-from cartilage_contact import post, scene as scenes
+from cartilage_contact import io, post, scene as scenes
 from cartilage_contact.run import run
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 TIMES = (1e-3, 10.0, 100.0)   # s: end of the ramp, then creep
 
 
-def read_profile(path):
-    with open(path) as f:
-        t = float(f.readline().split("=")[1].split()[0])
-        names = f.readline().strip().split(",")
-    data = np.loadtxt(path, delimiter=",", skiprows=2)
-    return t, {n: data[:, i] for i, n in enumerate(names)}
-
-
 def profiles_at(folder, times):
     """The contact profile files closest to each wanted time."""
     files = sorted(os.listdir(os.path.join(folder, "contact")))
-    found = [read_profile(os.path.join(folder, "contact", f)) for f in files]
+    found = [io.read_contact_profile(os.path.join(folder, "contact", f)) for f in files]
     return [min(found, key=lambda tp: abs(tp[0] - t)) for t in times]
 
 

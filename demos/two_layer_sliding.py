@@ -18,7 +18,7 @@ import os
 import numpy as np
 from mpi4py import MPI
 
-from cartilage_contact import post, scene as scenes
+from cartilage_contact import io, post, scene as scenes
 from cartilage_contact.run import run
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -71,14 +71,6 @@ def ramp_comparison(comm, segments=None, **changes):
     return facts
 
 
-def read_profile(path):
-    with open(path) as f:
-        t = float(f.readline().split("=")[1].split()[0])
-        names = f.readline().strip().split(",")
-    data = np.loadtxt(path, delimiter=",", skiprows=2)
-    return t, {n: data[:, i] for i, n in enumerate(names)}
-
-
 def lower_surface(snap, y_top=1.0):
     """Reference x and vertical displacement of the lower layer's top nodes in a snapshot."""
     x, u, cells = np.asarray(snap["x"]), np.asarray(snap["u"]), np.asarray(snap["cells"])
@@ -120,7 +112,7 @@ def plots(out, folder, facts):
     fig.savefig(os.path.join(out, "sliding_019N.png"), dpi=120)
     # 2. profiles during sliding
     files = sorted(os.listdir(os.path.join(folder, "contact")))
-    profiles = [read_profile(os.path.join(folder, "contact", f)) for f in files]
+    profiles = [io.read_contact_profile(os.path.join(folder, "contact", f)) for f in files]
     fig, ax = plt.subplots(1, 2, figsize=(11, 4))
     for s in SAMPLE:
         t, p = min(profiles, key=lambda tp: abs(tp[0] - SLIDE_START - s))
