@@ -175,6 +175,10 @@ class ContactPair:
         self.previous_facet = np.full(len(s.X), -1, dtype=np.int64)
         self.previous_master_facet = np.full(len(self.master.X), -1, dtype=np.int64)
         self.h_ref = float(np.mean(s.L0))
+        self.slave_facets_of = [[] for _ in range(len(s.X))]
+        for e, (a, b) in enumerate(s.facets):
+            self.slave_facets_of[a].append(e)
+            self.slave_facets_of[b].append(e)
 
     @property
     def comm(self):
@@ -223,7 +227,8 @@ class ContactPair:
         # slave nodes on the master surface
         proj = self._project(xs, xm, m.facets, self.previous_facet)
         self.previous_facet = proj.facet.copy()
-        geo = {"xs": xs, "xm": xm, "Ws": Ws, "Wm": Wm, "lam": lam, "pi": pi, "proj": proj}
+        geo = {"xs": xs, "xm": xm, "Ws": Ws, "Wm": Wm, "lam": lam, "pi": pi, "proj": proj,
+               "stretch": self._stretch_slave(xs)}
         self.state_geo = geo
         if self.method == "proposed":
             back = self._project(xm, xs, s.facets, self.previous_master_facet)
@@ -238,13 +243,12 @@ class ContactPair:
         return cg.project_points(points, xnodes, facets, cand, previous)
 
     def _stretch_slave(self, xs):
-        """s_j = current / reference tributary length at the slave nodes, and d s_j / d x (sparse: per facet)."""
+        """s_j = current / reference tributary length at the slave nodes."""
         s = self.slave
+        L = np.linalg.norm(xs[s.facets[:, 1]] - xs[s.facets[:, 0]], axis=1)
         cur = np.zeros(len(s.X))
-        for e, (a, b) in enumerate(s.facets):
-            L = np.linalg.norm(xs[b] - xs[a])
-            cur[a] += 0.5 * L
-            cur[b] += 0.5 * L
+        np.add.at(cur, s.facets[:, 0], 0.5 * L)
+        np.add.at(cur, s.facets[:, 1], 0.5 * L)
         return cur / s.area
 
     def update_active(self, geo):
@@ -352,7 +356,7 @@ class ContactPair:
         a, b = m.facets[f]
         xi = proj.xi[j, 0]
         Nm = np.array([0.5 * (1 - xi), 0.5 * (1 + xi)])
-        stretch_s = self._stretch_slave(geo["xs"])[j]
+        stretch_s = geo["stretch"][j]
         stretch_m = np.linalg.norm(geo["xm"][b] - geo["xm"][a]) / m.L0[f]
         q_s = geo["Ws"][j] @ s.N[j] / stretch_s
         q_m = (Nm @ geo["Wm"][[a, b]]) @ m.facet_N[f] / stretch_m
@@ -487,7 +491,7 @@ class ContactPair:
     def _constraint_jacobian(self, geo, dt, C, Z, ADD):
         s, m = self.slave, self.master
         proj = geo["proj"]
-        stretch = self._stretch_slave(geo["xs"])
+        stretch = geo["stretch"]
         for j in self.owned_nodes:
             A = s.area[j]
             lj, pj = self.lam_index[j], self.pi_index[j]
@@ -522,7 +526,7 @@ class ContactPair:
             row[2:] += -q_m / s_f * dsf
             C.setValues([pj], cols, dt * A * row[None, :], addv=ADD)
             # slave stretch: s_j = sum over its facets of L_e / 2 / A_j
-            for e in np.flatnonzero((s.facets == j).any(axis=1)):
+            for e in self.slave_facets_of[j]:
                 sa, sb = s.facets[e]
                 te = geo["xs"][sb] - geo["xs"][sa]
                 te = te / np.linalg.norm(te)
