@@ -233,6 +233,7 @@ class RigidContact:
     u_bc_mask: np.ndarray = None      # local unrolled u dofs under Dirichlet conditions
     w_bc_mask: np.ndarray = None
     d0: np.ndarray = None             # obstacle translation where the run starts (first touch)
+    fluid: bool = True                # False: the slave body has no fluid; pi = 0 everywhere
     t: float = 0.0
     active: np.ndarray = None
     active_changed: bool = True
@@ -361,7 +362,8 @@ class RigidContact:
         A = s.area[:k]
         act = self.active
         c_lam = np.where(act, A * gap, A * lam[:k] / self.c_n)
-        c_pi = np.where(act, dt * A * np.einsum("ji,ji->j", W[:k], s.N[:k]), dt * A * pi[:k])
+        flux_rows = act & self.fluid
+        c_pi = np.where(flux_rows, dt * A * np.einsum("ji,ji->j", W[:k], s.N[:k]), dt * A * pi[:k])
         b_z.setValues(self.lam_index[:k], c_lam, addv=PETSc.InsertMode.ADD_VALUES)
         b_z.setValues(self.pi_index[:k], c_pi, addv=PETSc.InsertMode.ADD_VALUES)
         # obstacle rows: force balance (force control) or prescribed position, on rank 0's d entries
@@ -429,8 +431,9 @@ class RigidContact:
             C.setValues([lj], self.u_global[j], (A[j] * n if act else 0 * n), addv=ADD)   # columns of Dirichlet dofs keep their values
             Z.setValues([lj], [lj], [0.0 if act else A[j] / self.c_n], addv=ADD)
             Z.setValues([lj], self.d_index, (-A[j] * n if act else 0 * n), addv=ADD)
-            C.setValues([pj], self.w_global[j], (dt * A[j] * s.N[j] if act else 0 * n), addv=ADD)
-            Z.setValues([pj], [pj], [0.0 if act else dt * A[j]], addv=ADD)
+            flux_row = act and self.fluid
+            C.setValues([pj], self.w_global[j], (dt * A[j] * s.N[j] if flux_row else 0 * n), addv=ADD)
+            Z.setValues([pj], [pj], [0.0 if flux_row else dt * A[j]], addv=ADD)
         if self.comm.rank == 0:
             fc = self.force_components()
             for i in range(gd):

@@ -147,6 +147,7 @@ class ContactPair:
     u_bc_mask: np.ndarray
     w_bc_mask: np.ndarray
     search_radius: float
+    fluid: bool = True          # False: neither side carries fluid; pi = 0 everywhere (no flux constraint)
     gdim: int = 2
     t: float = 0.0
     active_changed: bool = True
@@ -372,9 +373,11 @@ class ContactPair:
             rows_p.append(self.pi_index[j])
             if self.active[j]:
                 vals_l.append(A * proj.gap[j])
-                vals_p.append(dt * A * self._flux(geo, j))
             else:
                 vals_l.append(A * geo["lam"][j] / self.c_n)
+            if self.active[j] and self.fluid:
+                vals_p.append(dt * A * self._flux(geo, j))
+            else:
                 vals_p.append(dt * A * geo["pi"][j])
         IT = PETSc.IntType
         return np.array(rows_l, IT), np.array(vals_l), np.array(rows_p, IT), np.array(vals_p)
@@ -505,6 +508,9 @@ class ContactPair:
             cols = np.concatenate([self.u_s[j], self.u_m[nodes_m].ravel()])
             C.setValues([lj], cols, (A * _dg(lin))[None, :], addv=ADD)
             Z.setValues([lj], [lj], [0.0], addv=ADD)
+            if not self.fluid:
+                Z.setValues([pj], [pj], [dt * A], addv=ADD)
+                continue
             Z.setValues([pj], [pj], [0.0], addv=ADD)
             # flux row: q_s = W_j . N_j / s_j,  q_m = (N(xi) W_m) . N_f / s_f
             a, b = nodes_m

@@ -198,7 +198,7 @@ def _bodies(sc, tm):
             raise scenes.SceneError(f"bodies.{region}.solid.model = 'linear_elastic' needs formulation.kinematics "
                                     "= 'small_strain'; for large deformation use 'saint_venant_kirchhoff' "
                                     "or 'neo_hookean'")
-        if small and perm["model"] != "constant":
+        if small and perm["model"] == "holmes_mow":
             raise scenes.SceneError(f"bodies.{region}.permeability.model = {perm['model']!r} is strain dependent "
                                     "and needs formulation.kinematics = 'large'")
         out.append((dx(tm.regions[region]), solid, perm))
@@ -208,6 +208,33 @@ def _bodies(sc, tm):
         raise scenes.SceneError(f"bodies cover {covered} of the mesh's {total} cells; give a [bodies.<region>] "
                                 f"table for each of {sorted(tm.regions)}")
     return out
+
+
+def _no_fluid_bcs(sc, tm, spaces):
+    """W = 0 and p = 0 in the cells of elastic bodies (permeability model 'none')."""
+    tdim = tm.mesh.topology.dim
+    tm.mesh.topology.create_connectivity(tdim, tdim)
+    out = {"W": [], "p": []}
+    for region, body in sc["bodies"].items():
+        if body["permeability"]["model"] != "none":
+            continue
+        cells = tm.cells(region)
+        W, Q = spaces.W, spaces.Q
+        zero_w = fem.Function(W)
+        out["W"].append(fem.dirichletbc(zero_w, fem.locate_dofs_topological(W, tdim, cells)))
+        out["p"].append(fem.dirichletbc(fem.Function(Q), fem.locate_dofs_topological(Q, tdim, cells)))
+    return out
+
+
+def surface_has_fluid(sc, tm, name):
+    """Whether any cell along the facet group `name` belongs to a body with fluid (all ranks agree)."""
+    tdim = tm.mesh.topology.dim
+    tm.mesh.topology.create_connectivity(tdim - 1, tdim)
+    f2c = tm.mesh.topology.connectivity(tdim - 1, tdim)
+    fluid_tags = {tm.regions[r] for r, b in sc["bodies"].items() if b["permeability"]["model"] != "none"}
+    cells = np.array([f2c.links(f)[0] for f in tm.facets(name)], dtype=np.int32)
+    tags = tm.cell_tags.values[np.isin(tm.cell_tags.indices, cells)] if len(cells) else []
+    return bool(tm.mesh.comm.allreduce(int(any(int(t) in fluid_tags for t in tags)), op=MPI.MAX))
 
 
 def _tracking(sc, tm, spaces, state):
@@ -240,10 +267,16 @@ def build_model(sc, comm=MPI.COMM_WORLD, timers=None):
     small = sc["formulation"]["kinematics"] == "small_strain"
     bodies = _bodies(sc, tm)
     bc_fields, timed, loads, fluid = _boundary_conditions(sc, tm, spaces, state)
-    bcs = bc_fields["u"] + bc_fields["W"]
+    no_fluid = _no_fluid_bcs(sc, tm, spaces)
+    bc_fields["W"] += no_fluid["W"]
+    bcs = bc_fields["u"] + bc_fields["W"] + no_fluid["p"]
     residuals, r_int = physics.bulk_residuals(state, bodies, small, loads, fluid)
     unknowns = [state.u, state.W, state.p]
     jac = physics.jacobian_blocks(residuals, unknowns)
+    if no_fluid["p"] and jac[2][2] is None:     # p = 0 rows of elastic bodies need a (zero) diagonal block
+        Q = spaces.Q
+        zero = fem.Constant(tm.mesh, 0.0)
+        jac[2][2] = zero * ufl.TrialFunction(Q) * ufl.TestFunction(Q) * ufl.dx
     contact = _contact(sc, tm, spaces, state, bc_fields) if sc.get("contact") else None
     system = BlockSystem(residuals, jac, unknowns, bcs, linear=small, options=sc["solver"], timers=timers,
                          constraint=contact)
@@ -278,10 +311,12 @@ def _contact_pair(sc, entry, tm, spaces, state, bc_fields):
     master = cp.global_surface(tm, spaces.V, entry["master"])
     h = float(np.mean(slave.L0))
     E = max(b["solid"]["E"] for b in sc["bodies"].values())
+    fluid = surface_has_fluid(sc, tm, entry["slave"]) or surface_has_fluid(sc, tm, entry["master"])
     return cp.ContactPair(slave, master, entry["method"], entry.get("complementarity_scale") or E / h,
                           state.u, state.W, state.dt, ct.bc_keep_mask(bc_fields["u"], spaces.V),
                           ct.bc_keep_mask(bc_fields["W"], spaces.W),
-                          entry.get("search_radius") or 2.0 * max(float(np.max(slave.L0)), float(np.max(master.L0))))
+                          entry.get("search_radius") or 2.0 * max(float(np.max(slave.L0)), float(np.max(master.L0))),
+                          fluid=fluid)
 
 
 def _rigid_contact(sc, entry, tm, spaces, state, bc_fields):
@@ -310,7 +345,8 @@ def _rigid_contact(sc, entry, tm, spaces, state, bc_fields):
             d0 = ct.first_touch(obstacle, X_all, d0, direction)
     return ct.RigidContact(surface, obstacle, motion, c_n, state.u, state.W, state.dt, gdim,
                            u_bc_mask=ct.bc_keep_mask(bc_fields["u"], spaces.V),
-                           w_bc_mask=ct.bc_keep_mask(bc_fields["W"], spaces.W), d0=d0)
+                           w_bc_mask=ct.bc_keep_mask(bc_fields["W"], spaces.W), d0=d0,
+                           fluid=surface_has_fluid(sc, tm, name))
 
 
 def boundary_values(model):

@@ -24,7 +24,7 @@ import ufl
 from dolfinx import fem
 
 SOLID_MODELS = ("linear_elastic", "saint_venant_kirchhoff", "neo_hookean", "holmes_mow")
-PERMEABILITY_MODELS = ("constant", "holmes_mow")
+PERMEABILITY_MODELS = ("constant", "holmes_mow", "none")
 ELEMENT_FAMILIES = ("stable", "paper")
 
 
@@ -188,6 +188,12 @@ def bulk_residuals(state, bodies, small_strain, loads=(), fluid_pressures=()):
     N = ufl.FacetNormal(msh)
     R_int = R_w = R_p = 0
     for dx, solid, perm in bodies:
+        if perm["model"] == "none":      # elastic body: no fluid terms (its W and p are fixed to zero)
+            if small_strain:
+                R_int += ufl.inner(small_strain_stress(u, solid), ufl.sym(ufl.grad(du))) * dx
+            else:
+                R_int += ufl.inner(first_piola(u, solid), ufl.grad(du)) * dx
+            continue
         if small_strain:
             R_int += ufl.inner(small_strain_stress(u, solid), ufl.sym(ufl.grad(du))) * dx
             R_int -= p * ufl.div(du) * dx
@@ -214,6 +220,12 @@ def bulk_residuals(state, bodies, small_strain, loads=(), fluid_pressures=()):
             raise ValueError(f"unknown load kind {kind!r}")
     for ds, p_hat in fluid_pressures:
         R_w += dt * p_hat * ufl.inner(dW, N) * ds
+    # no body with fluid: W and p are fixed to zero; zero forms keep the blocks (and their diagonals)
+    zero = fem.Constant(msh, 0.0)
+    if isinstance(R_w, int):
+        R_w = zero * ufl.inner(dW, W) * ufl.dx
+    if isinstance(R_p, int):
+        R_p = zero * dp * p * ufl.dx
     return [R_u, R_w, R_p], R_int
 
 

@@ -319,8 +319,11 @@ SCHEMA = Table(doc="the top level of a scene file",
         "permeability": Table(doc="Darcy permeability of the solid to the fluid", required=True, keys={
             "model": Key("string", "permeability model", required=True, allowed={
                 "constant": "k everywhere, at every strain",
-                "holmes_mow": "k ((J - phi0)/(1 - phi0))^alpha exp(M (J^2 - 1)/2)"}),
-            "k": Key("number", "permeability in the reference state", "mm^4/(N s)", required=True, check="> 0"),
+                "holmes_mow": "k ((J - phi0)/(1 - phi0))^alpha exp(M (J^2 - 1)/2)",
+                "none": "no fluid: an elastic body (e.g. bone); its flux W and pressure p are zero and its "
+                        "surfaces impermeable"}),
+            "k": Key("number", "permeability in the reference state", "mm^4/(N s)", required=True, check="> 0",
+                     switch="model", only=("constant", "holmes_mow")),
             "phi0": Key("number", "solid volume fraction in the reference state", "dimensionless",
                         required=True, check=">= 0 and < 1", switch="model", only=("holmes_mow",)),
             "alpha": Key("number", "power-law exponent of the Holmes-Mow permeability", "dimensionless",

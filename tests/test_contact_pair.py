@@ -222,3 +222,16 @@ def test_two_layer_example_coarse():
     assert last["contact_Fy"] == pytest.approx(1.0, rel=1e-3)
     assert last["fluid_load_support"] > 0.8
     assert np.mean(its) <= 8
+
+
+def test_elastic_bodies_skip_the_fluid():
+    """Bodies without fluid (permeability model 'none'): the patch test with two elastic blocks passes as
+    the biphasic one does, with no fluid pressure anywhere."""
+    none = {"model": "none"}
+    res, prof = final_profile(patch_scene("proposed", 5, 7, 1.0, **{"bodies.lower.permeability": none,
+                                                                     "bodies.upper.permeability": none}))
+    model = res.model
+    assert not model.contact.fluid
+    assert np.abs(prof[:, 4] / P0 - 1).max() <= 1e-8
+    assert np.abs(prof[:, 5]).max() == 0.0 and np.abs(model.state.p.x.array).max() == 0.0
+    assert np.abs(model.state.W.x.array).max() == 0.0

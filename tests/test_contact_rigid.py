@@ -258,3 +258,15 @@ def test_contact_serial_and_two_ranks_agree(tmp_path, mpi):
             a, b = float(r1[k]), float(r2[k])
             assert b == pytest.approx(a, rel=1e-8, abs=1e-14), (r1["step"], k, a, b)
     assert float(rows[1][-1]["contact_width"]) > 0.5
+
+
+def test_hertz_on_an_elastic_block_equals_the_drained_biphasic_one():
+    """The Hertz block as an elastic body (no fluid unknowns in play) gives the drained biphasic answer."""
+    _, X1, lam1, _, _ = _hertz(50, 25, 1.12)
+    sc = scene("hertz", **{"mesh.nx": 50, "mesh.ny": 25, "mesh.grading": 1.12,
+                           "bodies.cartilage.permeability": {"model": "none"}})
+    rows = []
+    run(sc, on_step=lambda m, t, row: rows.append(m.contact.report(m.system.z_full())), log=lambda *a: None)
+    lam2 = rows[-1]["profile"][:, 4]
+    assert np.abs(lam2 - lam1).max() <= 1e-6 * lam1.max()
+    assert np.abs(rows[-1]["profile"][:, 5]).max() == 0.0
