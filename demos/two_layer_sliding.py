@@ -159,8 +159,10 @@ def main(out="results/sliding", comm=MPI.COMM_WORLD):
         its = [r["newton_iterations"] for r in res.history[21:]]
         for m in ("proposed", "nts"):
             f = facts[m]
-            print(f"ramp, {m}: {f['status']} (t = {f['final_time']:.4g} s); roughness at 0.19 N/mm: lambda "
-                  f"{f['roughness_lambda']:.4f}, pi {f['roughness_pi']:.4f}")
+            rough = ("no state at 0.19 N/mm" if f["profile"] is None else
+                     f"roughness at 0.19 N/mm: lambda {f['roughness_lambda']:.4f}, pi {f['roughness_pi']:.4f}")
+            print(f"ramp, {m}: {f['status']} at t = {f['final_time']:.4g} s "
+                  f"({f['final_time'] / SLIDE_START:.3g} N/mm); {rough}")
         print(f"sliding: {res.summary['status']}, {len(its)} steps, Newton iterations per step mean "
               f"{np.mean(its):.2f} max {max(its)}, {res.summary['cutbacks']} cut-backs, "
               f"{res.summary['wall_time_s']['total']:.1f} s wall; bulges {bulge}")
