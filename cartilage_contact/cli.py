@@ -1,9 +1,21 @@
-"""The `cartilage-contact` command line."""
+"""The `cartilage-contact` command line (units: mm, N, MPa, s).
+
+    cartilage-contact run SCENE --out DIR          run a scene; checkpoint of the last step in DIR
+    cartilage-contact run --resume DIR             continue an interrupted run from its checkpoint
+    cartilage-contact plot RUN_DIR [--out DIR]     pictures of a run folder (RUN_DIR/plots)
+    cartilage-contact sweep SCENE --set K=V1,V2 --out DIR [--jobs N]   one run per combination, sweep.csv/png
+    cartilage-contact scene-reference [--out F]    the scene file reference (Markdown; docs/scenes.md)
+    cartilage-contact demo [--out DIR]             the main demo
+
+Exit codes: 0 done, 1 a run failed (a step did not converge after its cut-backs), 2 a problem in the input
+(one line on stderr naming the file, the key and the fix).
+"""
 
 import argparse
 import os
 import runpy
 import sys
+import traceback
 
 
 def _demo_script():
@@ -21,12 +33,75 @@ def cmd_demo(args):
     return 0
 
 
-def cmd_run(args):
+def cmd_run(args, parser):
+    if (args.scene is None) == (args.resume is None):
+        parser.error("give a scene and --out DIR, or --resume DIR (not both)")
+    if args.scene is not None and args.out is None:
+        parser.error("the run needs --out DIR (the run folder)")
+    if args.resume is not None and args.out is not None:
+        parser.error("--resume DIR continues in DIR itself; leave out --out")
     from mpi4py import MPI
 
+    from cartilage_contact import checks
+
+    comm = MPI.COMM_WORLD
+    if args.scene is not None:
+        code = checks.scene_file_problem(args.scene, args.out, comm)   # most mistakes, before DOLFINx loads
+        if code is not None:
+            return code
     from cartilage_contact.run import run_file
 
-    return run_file(args.scene, args.out, MPI.COMM_WORLD)
+    try:
+        if args.resume is not None:
+            return run_file(None, args.resume, comm, resume=True)
+        return run_file(args.scene, args.out, comm)
+    except Exception:
+        if comm.size > 1:      # a failure on one rank must not leave the others waiting for ever
+            traceback.print_exc()
+            sys.stderr.flush()
+            comm.Abort(1)
+        raise
+
+
+def cmd_scene_reference(args, parser):
+    from cartilage_contact.scene import reference_markdown
+
+    text = reference_markdown()
+    if args.out:
+        with open(args.out + ".tmp", "w") as f:
+            f.write(text)
+        os.replace(args.out + ".tmp", args.out)
+        print(f"wrote {args.out}")
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+def _times(text):
+    try:
+        values = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: give times in s separated by commas, e.g. 0.001,10,100")
+    if not values or any(v < 0 for v in values):
+        raise argparse.ArgumentTypeError(f"{text!r}: give times >= 0 in s separated by commas, e.g. 0.001,10,100")
+    return values
+
+
+def cmd_plot(args, parser):
+    from cartilage_contact.plot import PlotError, plot_run
+
+    try:
+        plot_run(args.run_dir, args.out, args.times)
+    except PlotError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
+def cmd_sweep(args, parser):
+    from cartilage_contact.sweep import sweep
+
+    return sweep(args.scene, args.set, args.out, jobs=args.jobs, y=args.y, ranks=args.ranks)
 
 
 def build_parser():
@@ -35,14 +110,44 @@ def build_parser():
     sub = p.add_subparsers(dest="command", required=True)
     d = sub.add_parser("demo", help="run the main demo (demos/main_demo.py)")
     d.add_argument("rest", nargs=argparse.REMAINDER, help="arguments for the demo, e.g. --out DIR")
-    d.set_defaults(func=cmd_demo)
-    r = sub.add_parser("run", help="run a scene file (TOML); writes summary.json, history.csv, fields")
-    r.add_argument("scene", help="the scene file, e.g. demos/confined_creep.toml")
-    r.add_argument("--out", required=True, help="output folder (created)")
-    r.set_defaults(func=cmd_run)
+    d.set_defaults(func=lambda a, _: cmd_demo(a), parser=d)
+    r = sub.add_parser("run", help="run a scene file (TOML) or resume an interrupted run",
+                       description="Run a scene: writes summary.json, history.csv, fields, scene.json and a "
+                                   "checkpoint of the last converged step into the run folder. --resume DIR "
+                                   "continues an interrupted run (same number of MPI ranks).")
+    r.add_argument("scene", nargs="?", help="the scene file, e.g. demos/confined_creep.toml")
+    r.add_argument("--out", help="run folder (created)")
+    r.add_argument("--resume", metavar="DIR", help="continue the run in DIR from its checkpoint")
+    r.set_defaults(func=cmd_run, parser=r)
+    g = sub.add_parser("plot", help="pictures of a run folder (fields, history, contact profiles)",
+                       description="Pictures of a run folder: fields_<time>.png (deformed mesh, pore pressure, "
+                                   "fluid flux arrows), history.png, contact_profiles.png (with contact).")
+    g.add_argument("run_dir", metavar="RUN_DIR", help="a folder written by cartilage-contact run")
+    g.add_argument("--out", help="where the PNGs go (default RUN_DIR/plots)")
+    g.add_argument("--times", type=_times, help="times (s) of the field pictures, e.g. 0.001,10,100 (default: "
+                                                "first step, end of the ramp or first segment, last step)")
+    g.set_defaults(func=cmd_plot, parser=g)
+    s = sub.add_parser("sweep", help="one run per combination of scene values; sweep.csv and sweep.png",
+                       description="Runs SCENE for every combination of the --set values, each in its own "
+                                   "process and folder under --out; completed runs are skipped when called "
+                                   "again, interrupted ones resumed.")
+    s.add_argument("scene", help="the scene file")
+    s.add_argument("--set", action="append", required=True, metavar="KEY=V1,V2,...",
+                   help="a dotted scene key and its values, e.g. bodies.cartilage.permeability.k=1e-3,7.6e-3 or "
+                        "boundary[top_load].value=0.1,0.2 (repeat for more keys: the cartesian product)")
+    s.add_argument("--out", required=True, help="the sweep folder (a run folder per combination)")
+    s.add_argument("--jobs", type=int, default=1, help="runs at the same time (default 1)")
+    s.add_argument("--ranks", type=int, default=1, help="MPI ranks per run (mpirun -n; default 1)")
+    s.add_argument("--y", help="column of sweep.csv plotted in sweep.png against the first key (default: the "
+                               "obstacle's or first tracked boundary's normal displacement)")
+    s.set_defaults(func=cmd_sweep, parser=s)
+    ref = sub.add_parser("scene-reference", help="print the scene file reference (Markdown)")
+    ref.add_argument("--out", help="write it to this file instead (e.g. docs/scenes.md)")
+    ref.set_defaults(func=cmd_scene_reference, parser=ref)
     return p
 
 
 def main(argv=None):
-    args = build_parser().parse_args(argv)
-    return args.func(args)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    return args.func(args, args.parser)

@@ -12,7 +12,7 @@ from dolfinx import fem, la
 from dolfinx import mesh as dmesh
 from mpi4py import MPI
 
-from cartilage_contact import geometry, physics, scene as scenes
+from cartilage_contact import checks, geometry, physics, scene as scenes
 from cartilage_contact.solver import BlockSystem, Timers
 
 MECHANICAL = ("bone", "fixed", "symmetry", "displacement", "traction", "pressure")
@@ -262,6 +262,7 @@ def build_model(sc, comm=MPI.COMM_WORLD, timers=None):
     """The discrete model of a validated scene dict (see cartilage_contact.scene)."""
     timers = timers or Timers()
     tm = build_mesh(sc, comm)
+    checks.initial_overlap(sc, tm)       # a displacement-controlled obstacle must not start inside the body
     spaces = physics.make_spaces(tm.mesh, sc["formulation"]["elements"])
     state = physics.make_state(spaces, tm.mesh)
     small = sc["formulation"]["kinematics"] == "small_strain"

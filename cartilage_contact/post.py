@@ -90,3 +90,40 @@ def picture_fields(snap, path, title=None, scalars="p", arrows=True, clim=None, 
     pl.screenshot(str(path))
     pl.close()
     return path
+
+
+def picture_fields_framed(snap, path, title=None, clim=None, width=1600):
+    """As picture_fields (deformed 2D mesh coloured by pore pressure p in MPa, relative fluid flux w arrows),
+    framed tightly: parallel projection, the window's height from the mesh's aspect, the mesh left of the
+    colour bar. Writes a PNG; returns the path."""
+    ensure_display()
+    import pyvista as pv
+
+    grid = snapshot_grid(snap)
+    (x0, x1), (y0, y1) = np.asarray(grid.bounds).reshape(3, 2)[:2]
+    dx, dy = max(x1 - x0, 1e-12), max(y1 - y0, 1e-12)
+    height = int(np.clip(width * 0.8 * dy / dx / 0.75 + 60, 360, 1100))
+    pl = pv.Plotter(off_screen=True, window_size=[width, height])
+    pl.add_mesh(grid, scalars="p", show_edges=True, edge_color="gray", cmap="coolwarm", clim=clim,
+                scalar_bar_args={"title": "pore pressure p (MPa)", "vertical": True, "position_x": 0.88,
+                                 "position_y": 0.1, "height": 0.8})
+    w = grid.cell_data["w"]
+    if np.abs(w).max() > 0:
+        centres = grid.cell_centers()
+        centres["w"] = w
+        size = 0.06 * max(dx, dy) / np.abs(w).max()
+        pl.add_mesh(centres.glyph(orient="w", scale="w", factor=size), color="black")
+    if title:
+        pl.add_text(title, font_size=11)
+    pl.enable_parallel_projection()
+    pl.view_xy()
+    # half the view height (world units): the mesh fills 80 % of the width left of the bar, 75 % of the height
+    scale = max(dy / (2 * 0.75), dx / (2 * 0.8 * width / height))
+    view_width = 2 * scale * width / height
+    cx, cy = 0.5 * (x0 + x1) + 0.06 * view_width, 0.5 * (y0 + y1) + 0.03 * 2 * scale
+    pl.camera.focal_point = (cx, cy, 0.0)
+    pl.camera.position = (cx, cy, 10.0 * max(dx, dy))
+    pl.camera.parallel_scale = scale
+    pl.screenshot(str(path))
+    pl.close()
+    return path
