@@ -24,7 +24,6 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 from dolfinx import fem
-from dolfinx import mesh as dmesh
 from mpi4py import MPI
 from petsc4py import PETSc
 
@@ -421,7 +420,7 @@ class RigidContact:
                     C.setValues([self.d_index[i]], ru, np.zeros((1, 2 * gd)), addv=ADD)
                     Z.setValues([self.d_index[i]], self.lam_index[nodes], np.zeros((1, 2)), addv=ADD)
         k = s.n_owned
-        x, lam, d = self.state["x"], self.state["lam"], self.state["d"]
+        x, d = self.state["x"], self.state["d"]
         og = self.obstacle(x[:k], d) if k else None
         A = s.area[:k]
         for j in range(k):

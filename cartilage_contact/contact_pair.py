@@ -28,7 +28,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from dolfinx import fem
-from mpi4py import MPI
 from petsc4py import PETSc
 
 from cartilage_contact import contact_geometry as cg
@@ -417,7 +416,6 @@ class ContactPair:
         # the coordinates of node i and of its slave facet (through eta_i)
         back = geo["back"]
         lam_m = self._master_values(geo, geo["lam"])
-        pi_m = self._master_values(geo, geo["pi"])
         dval = self._master_value_derivatives(geo, back)
         xm = geo["xm"]
         for e in np.flatnonzero(m.mine):

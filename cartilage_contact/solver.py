@@ -107,7 +107,6 @@ class BlockSystem:
         self.b = self.x.duplicate()
         # global bulk indices of u and W at the slave nodes
         lg = self.A00.getLGMap()[0]
-        u, W = self.unknowns[0], self.unknowns[1]
         iss = cpp_petsc.create_index_sets([(f.function_space.dofmap.index_map, f.function_space.dofmap.index_map_bs)
                                            for f in self.unknowns])
         def to_global(field):

@@ -20,6 +20,7 @@ from mpi4py import MPI
 
 from cartilage_contact import io, post, scene as scenes
 from cartilage_contact.run import run
+from cartilage_contact.sweep import set_key
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SLIDE_START = 0.01      # s: end of the loading ramp
@@ -27,14 +28,11 @@ SAMPLE = (0.1, 0.5, 0.9)   # s of sliding
 
 
 def load_scene(**changes):
+    """The demo scene with dotted-key changes (cartilage-contact sweep's --set syntax)."""
     sc = scenes.load(os.path.join(HERE, "two_layer_sliding.toml"))
     sc = copy.deepcopy({k: v for k, v in sc.items() if not k.startswith("_")})
     for key, value in changes.items():
-        *path, last = key.split(".")
-        d = sc
-        for p in path:
-            d = d[p]
-        d[last] = value
+        set_key(sc, key, value)
     return scenes.validate(sc)
 
 

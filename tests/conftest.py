@@ -21,3 +21,18 @@ def run_mpi(args, n=2, timeout=600):
 @pytest.fixture
 def mpi():
     return run_mpi
+
+
+def changed_scene(source, **changes):
+    """A validated scene: a demo's name (demos/NAME.toml) or a scene dict, with dotted-key changes,
+    e.g. changed_scene("confined_creep", **{"mesh.ny": 10, "boundary[top].value": 0.02})."""
+    import copy
+
+    from cartilage_contact import scene as scenes
+    from cartilage_contact.sweep import set_key
+
+    data = scenes.load(os.path.join(TOP, "demos", f"{source}.toml")) if isinstance(source, str) else source
+    data = copy.deepcopy({k: v for k, v in data.items() if not k.startswith("_")})
+    for key, value in changes.items():
+        set_key(data, key, value)
+    return scenes.validate(data)

@@ -3,7 +3,6 @@
 Every test runs a shipped demo scene (demos/*.toml), sometimes with a few keys changed, and asserts numbers.
 """
 
-import copy
 import os
 
 import numpy as np
@@ -12,7 +11,7 @@ import ufl
 from dolfinx import fem
 from mpi4py import MPI
 
-from conftest import TOP
+from conftest import TOP, changed_scene
 
 from cartilage_contact import analytic, scene as scenes
 from cartilage_contact.run import run
@@ -24,16 +23,7 @@ T = analytic.consolidation_time(H, HA, K)
 
 def demo_scene(name, **changes):
     """A demo scene with dotted-key changes, e.g. demo_scene('confined_creep', **{'mesh.ny': 10})."""
-    data = scenes.load(os.path.join(TOP, "demos", f"{name}.toml"))
-    data = {k: v for k, v in data.items() if not k.startswith("_")}
-    data = copy.deepcopy(data)
-    for key, value in changes.items():
-        *path, last = key.split(".")
-        d = data
-        for p in path:
-            d = d[p]
-        d[last] = value
-    return scenes.validate(data)
+    return changed_scene(name, **changes)
 
 
 def column(result, key):

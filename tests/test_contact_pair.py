@@ -1,14 +1,13 @@
 """Contact between deformable bodies: patch tests of the proposed method and NTS, tangents vs finite
 differences, the biphasic patch test."""
 
-import copy
 import os
 
 import numpy as np
 import pytest
 from mpi4py import MPI
 
-from conftest import TOP
+from conftest import TOP, changed_scene
 from test_contact_rigid import assembled_jacobian, fd_jacobian
 
 from cartilage_contact import analytic, scene as scenes
@@ -18,18 +17,9 @@ P0 = 0.01   # MPa, the applied pressure of demos/patch_test.toml
 
 
 def patch_scene(method="proposed", lower_nx=5, upper_nx=7, upper_E=1.0, **changes):
-    data = scenes.load(os.path.join(TOP, "demos", "patch_test.toml"))
-    data = copy.deepcopy({k: v for k, v in data.items() if not k.startswith("_")})
-    data["mesh"].update(lower_nx=lower_nx, upper_nx=upper_nx)
-    data["contact"][0]["method"] = method
-    data["bodies"]["upper"]["solid"]["E"] = upper_E
-    for key, value in changes.items():
-        *path, last = key.split(".")
-        d = data
-        for p in path:
-            d = d[p]
-        d[last] = value
-    return scenes.validate(data)
+    return changed_scene("patch_test", **{"mesh.lower_nx": lower_nx, "mesh.upper_nx": upper_nx,
+                                          "contact[0].method": method, "bodies.upper.solid.E": upper_E},
+                         **changes)
 
 
 def final_profile(sc):

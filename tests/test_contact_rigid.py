@@ -1,30 +1,19 @@
 """Contact against rigid impermeable obstacles: tangent vs finite differences, Hertz, Newton behaviour."""
 
-import copy
 import os
 
 import numpy as np
 import pytest
-from mpi4py import MPI
 from petsc4py import PETSc
 
-from conftest import TOP
+from conftest import TOP, changed_scene
 
-from cartilage_contact import analytic, scene as scenes
-from cartilage_contact.model import build_model
+from cartilage_contact import analytic
 from cartilage_contact.run import run
 
 
 def scene(name, **changes):
-    data = scenes.load(os.path.join(TOP, "demos", f"{name}.toml"))
-    data = copy.deepcopy({k: v for k, v in data.items() if not k.startswith("_")})
-    for key, value in changes.items():
-        *path, last = key.split(".")
-        d = data
-        for p in path:
-            d = d[p]
-        d[last] = value
-    return scenes.validate(data)
+    return changed_scene(name, **changes)
 
 
 def small_indentation(shape="circle", kinematics="large"):
