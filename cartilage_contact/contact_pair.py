@@ -262,8 +262,13 @@ class ContactPair:
         mine = self.slave.owner_here
         if getattr(self, "frozen", False):
             # chattering guard: a node flipping back and forth at the contact edge (sliding over a master
-            # vertex) keeps its state for the rest of this solve; the next step decides it afresh
-            self.active_changed = False
+            # vertex) keeps its state for the rest of this solve. The frozen set must still satisfy the
+            # contact conditions at the converged state (active: lambda >= 0; inactive: gap >= 0, both to a
+            # small tolerance), else the step does not converge and is cut back.
+            tol_l = 1e-6 * max(float(np.abs(lam).max()), 1e-300)
+            tol_g = 1e-6 * self.h_ref
+            bad = (self.active & (lam < -tol_l)) | (~self.active & found & (proj.gap < -tol_g))
+            self.active_changed = bool(self.comm.allreduce(int(np.any(bad[mine]))))
             return
         changed = self.comm.allreduce(int(np.any(active[mine] != self.active[mine])))
         self.active_changed = bool(changed)

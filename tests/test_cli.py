@@ -61,13 +61,16 @@ def assert_non_blank_png(path):
 
 
 def assert_same_histories(a, b, rel=1e-10):
-    """Equal history rows (csv rows or dicts) to rel; the final Newton residual (round-off level, below the
-    solver's tolerances) only to 1e-9 absolute: a rebuilt model may sum in another order."""
+    """Equal history rows (csv rows or dicts) to rel, relative to each column's largest magnitude (a column
+    of near-zero values, e.g. the tangential reaction of a frictionless contact, is round-off); the final
+    Newton residual (round-off level, below the solver's tolerances) only to 1e-9 absolute: a rebuilt model
+    may sum in another order."""
     assert len(a) == len(b) and a[0].keys() == b[0].keys()
+    scale = {k: max(abs(float(r[k])) for r in a) for k in a[0]}
     for ra, rb in zip(a, b):
         for k in ra:
             x, y = float(ra[k]), float(rb[k])
-            tol = dict(abs=1e-9) if k == "residual" else dict(rel=rel, abs=1e-14)
+            tol = dict(abs=1e-9) if k == "residual" else dict(rel=rel, abs=max(rel * scale[k], 1e-14))
             assert y == pytest.approx(x, **tol), (ra["step"], k, x, y)
 
 
