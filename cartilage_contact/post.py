@@ -39,7 +39,7 @@ def screenshot(grid, path, scalars=None, window=(1200, 800), show_edges=True, cm
 
 
 def snapshot_grid(snap, warp=True):
-    """An UnstructuredGrid from a fields/step_*.npz snapshot (cartilage_contact.io.write_snapshot).
+    """An UnstructuredGrid from a fields/step_*.npz snapshot (cartilage_contact.io.Snapshots).
 
     Point data 'u' (mm); cell data 'p' (MPa) and 'w' (spatial relative fluid flux, mm/s, 3 components).
     With warp, the points are moved to the deformed configuration.
