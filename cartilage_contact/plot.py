@@ -139,12 +139,7 @@ def _picture_3d(snap, path, title, clim):
     pl.add_mesh(grid, scalars="p", show_edges=True, edge_color="gray", cmap="coolwarm", clim=clim, ambient=0.5,
                 diffuse=0.6, scalar_bar_args={"title": "pore pressure p (MPa)", "vertical": True, "position_x": 0.82,
                                               "position_y": 0.1, "height": 0.8})
-    w = grid.cell_data["w"]
-    if np.abs(w).max() > 0:
-        centres = grid.cell_centers()
-        centres["w"] = w
-        pl.add_mesh(centres.glyph(orient="w", scale="w", factor=grid.length * 0.06 / np.abs(w).max()),
-                    color="black")
+    post.add_flux_arrows(pl, grid)
     pl.add_text(title, font_size=11)
     pl.view_isometric()
     pl.camera.zoom(0.9)

@@ -68,6 +68,16 @@ def snapshot_grid(snap, warp=True):
     return grid
 
 
+def add_flux_arrows(pl, grid, length=0.06):
+    """Black arrows of the cell flux 'w' at the cell centres, the largest `length` of the grid's size."""
+    w = grid.cell_data["w"]
+    if np.abs(w).max() > 0:
+        centres = grid.cell_centers()
+        centres["w"] = w
+        pl.add_mesh(centres.glyph(orient="w", scale="w", factor=grid.length * length / np.abs(w).max()),
+                    color="black")
+
+
 def picture_fields(snap, path, title=None, scalars="p", arrows=True, clim=None, window=(1400, 700)):
     """Deformed mesh coloured by pore pressure (MPa) with relative fluid flux arrows; writes a PNG."""
     ensure_display()
@@ -77,12 +87,8 @@ def picture_fields(snap, path, title=None, scalars="p", arrows=True, clim=None, 
     pl = pv.Plotter(off_screen=True, window_size=list(window))
     pl.add_mesh(grid, scalars=scalars, show_edges=True, edge_color="gray", cmap="coolwarm", clim=clim,
                 scalar_bar_args={"title": {"p": "pore pressure p (MPa)"}.get(scalars, scalars), "vertical": True})
-    w = grid.cell_data["w"]
-    if arrows and np.abs(w).max() > 0:
-        centres = grid.cell_centers()
-        centres["w"] = w
-        size = grid.length * 0.06 / np.abs(w).max()
-        pl.add_mesh(centres.glyph(orient="w", scale="w", factor=size), color="black")
+    if arrows:
+        add_flux_arrows(pl, grid)
     if title:
         pl.add_text(title, font_size=11)
     pl.view_xy()

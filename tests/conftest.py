@@ -36,3 +36,28 @@ def changed_scene(source, **changes):
     for key, value in changes.items():
         set_key(data, key, value)
     return scenes.validate(data)
+
+
+def histories_on_1_and_2_ranks(scene_text, tmp_path):
+    """history.csv rows of a scene (given as TOML text) run by the CLI serially and under mpirun -n 2."""
+    import csv
+
+    path = tmp_path / "scene.toml"
+    path.write_text(scene_text)
+    rows = {}
+    for n in (1, 2):
+        out = tmp_path / f"np{n}"
+        run_mpi(["-m", "cartilage_contact", "run", str(path), "--out", str(out)], n=n)
+        with open(out / "history.csv") as f:
+            rows[n] = list(csv.DictReader(f))
+    assert len(rows[1]) == len(rows[2]), "both runs take the same steps"
+    return rows[1], rows[2]
+
+
+def assert_histories_agree(rows1, rows2, keys, rel):
+    """The named columns of two histories agree row by row to rel (1e-14 absolute floor)."""
+    assert keys
+    for r1, r2 in zip(rows1, rows2):
+        for k in keys:
+            a, b = float(r1[k]), float(r2[k])
+            assert b == pytest.approx(a, rel=rel, abs=1e-14), (r1["step"], k, a, b)

@@ -11,7 +11,7 @@ import ufl
 from dolfinx import fem
 from mpi4py import MPI
 
-from conftest import TOP, changed_scene
+from conftest import TOP, assert_histories_agree, changed_scene, histories_on_1_and_2_ranks
 
 from cartilage_contact import analytic, scene as scenes
 from cartilage_contact.run import run
@@ -254,30 +254,16 @@ def test_rigid_rotation_keeps_stress_invariants():
 # ------------------------------------------------------------------------------------ 5. MPI
 
 @pytest.mark.mpi
-def test_serial_and_two_ranks_agree(tmp_path, mpi):
+def test_serial_and_two_ranks_agree(tmp_path):
     """The large-deformation footing (3 steps) run by the CLI on 1 and 2 ranks: history within 1e-10."""
-    import csv
-
-    scene = tmp_path / "footing_large.toml"
     text = open(os.path.join(TOP, "demos", "footing.toml")).read()
     text = text.replace('kinematics = "small_strain"', 'kinematics = "large"')
     text = text.replace('model = "linear_elastic"', 'model = "neo_hookean"')
     text = text.replace("segments = [ { end = 1.88e-4, steps = 1 } ]", "segments = [ { end = 3.0, steps = 3 } ]")
-    scene.write_text(text)
-    rows = {}
-    for n in (1, 2):
-        out = tmp_path / f"np{n}"
-        mpi(["-m", "cartilage_contact", "run", str(scene), "--out", str(out)], n=n)
-        with open(out / "history.csv") as f:
-            rows[n] = list(csv.DictReader(f))
-    assert len(rows[1]) == len(rows[2]) == 4
-    keys = [k for k in rows[1][0] if k.startswith(("bottom_", "top_load_"))]
-    assert keys
-    for r1, r2 in zip(rows[1], rows[2]):
-        for k in keys:
-            a, b = float(r1[k]), float(r2[k])
-            assert b == pytest.approx(a, rel=1e-10, abs=1e-14), (k, a, b)
-    assert abs(float(rows[1][-1]["bottom_Ry"])) > 0.01
+    rows1, rows2 = histories_on_1_and_2_ranks(text, tmp_path)
+    assert len(rows1) == 4
+    assert_histories_agree(rows1, rows2, [k for k in rows1[0] if k.startswith(("bottom_", "top_load_"))], 1e-10)
+    assert abs(float(rows1[-1]["bottom_Ry"])) > 0.01
 
 
 # ------------------------------------------------------------------------------------- 3D

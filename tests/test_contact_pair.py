@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from mpi4py import MPI
 
-from conftest import TOP, changed_scene
+from conftest import TOP, assert_histories_agree, changed_scene, histories_on_1_and_2_ranks
 from test_contact_rigid import assembled_jacobian, fd_jacobian
 
 from cartilage_contact import analytic, scene as scenes
@@ -228,10 +228,9 @@ def test_elastic_bodies_skip_the_fluid():
 
 
 @pytest.mark.mpi
-def test_pair_serial_and_two_ranks_agree(tmp_path, mpi):
+def test_pair_serial_and_two_ranks_agree(tmp_path):
     """The two-layer example (coarse: load, then 1 mm of sliding) on 1 and 2 ranks: contact force, width,
     fluid load support, reaction and displacement agree to 1e-8."""
-    import csv
     import re
 
     text = open(os.path.join(TOP, "demos", "two_layer_sliding.toml")).read()
@@ -239,17 +238,8 @@ def test_pair_serial_and_two_ranks_agree(tmp_path, mpi):
         text = re.sub(rf"^{key} = .*$", f"{key} = {value}", text, flags=re.M)
     text = re.sub(r"^segments = .*$", "segments = [ { end = 0.01, steps = 10 }, { end = 0.11, steps = 20 } ]",
                   text, flags=re.M)
-    path = tmp_path / "sliding.toml"
-    path.write_text(text)
-    rows = {}
-    for n in (1, 2):
-        out = tmp_path / f"np{n}"
-        mpi(["-m", "cartilage_contact", "run", str(path), "--out", str(out)], n=n)
-        with open(out / "history.csv") as f:
-            rows[n] = list(csv.DictReader(f))
-    assert len(rows[1]) == len(rows[2]) >= 31          # 30 steps, plus any step cut back
-    for r1, r2 in zip(rows[1], rows[2]):
-        for k in ("contact_Fy", "contact_width", "fluid_load_support", "lower_bottom_Ry", "upper_top_uy"):
-            a, b = float(r1[k]), float(r2[k])
-            assert b == pytest.approx(a, rel=1e-8, abs=1e-14), (r1["step"], k, a, b)
-    assert float(rows[1][-1]["contact_Fy"]) == pytest.approx(1.0, rel=1e-3)
+    rows1, rows2 = histories_on_1_and_2_ranks(text, tmp_path)
+    assert len(rows1) >= 31          # 30 steps, plus any step cut back
+    assert_histories_agree(rows1, rows2, ["contact_Fy", "contact_width", "fluid_load_support", "lower_bottom_Ry",
+                                          "upper_top_uy"], 1e-8)
+    assert float(rows1[-1]["contact_Fy"]) == pytest.approx(1.0, rel=1e-3)

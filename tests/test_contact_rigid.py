@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from petsc4py import PETSc
 
-from conftest import TOP, changed_scene
+from conftest import TOP, assert_histories_agree, changed_scene, histories_on_1_and_2_ranks
 
 from cartilage_contact import analytic
 from cartilage_contact.run import run
@@ -225,28 +225,17 @@ def test_newton_quadratic_once_active_set_settles():
 
 
 @pytest.mark.mpi
-def test_contact_serial_and_two_ranks_agree(tmp_path, mpi):
+def test_contact_serial_and_two_ranks_agree(tmp_path):
     """The cylinder indentation (coarse, ramp and a little creep) on 1 and 2 ranks: contact force, width,
     fluid load support and obstacle displacement agree to 1e-8."""
-    import csv
-
     text = open(os.path.join(TOP, "demos", "cylinder_indentation.toml")).read()
     text = text.replace("nx = 60", "nx = 30").replace("ny = 20 ", "ny = 8 ")
     text = text.replace("{ end = 100.0, dt0 = 2e-4, growth = 1.25, dt_max = 20.0 }", "{ end = 1.0, dt0 = 1e-3, growth = 3.0 }")
-    path = tmp_path / "cylinder.toml"
-    path.write_text(text)
-    rows = {}
-    for n in (1, 2):
-        out = tmp_path / f"np{n}"
-        mpi(["-m", "cartilage_contact", "run", str(path), "--out", str(out)], n=n)
-        with open(out / "history.csv") as f:
-            rows[n] = list(csv.DictReader(f))
-    assert len(rows[1]) == len(rows[2]) > 10
-    for r1, r2 in zip(rows[1], rows[2]):
-        for k in ("contact_Fy", "contact_width", "fluid_load_support", "obstacle_uy", "bottom_Ry"):
-            a, b = float(r1[k]), float(r2[k])
-            assert b == pytest.approx(a, rel=1e-8, abs=1e-14), (r1["step"], k, a, b)
-    assert float(rows[1][-1]["contact_width"]) > 0.5
+    rows1, rows2 = histories_on_1_and_2_ranks(text, tmp_path)
+    assert len(rows1) > 10
+    assert_histories_agree(rows1, rows2, ["contact_Fy", "contact_width", "fluid_load_support", "obstacle_uy",
+                                          "bottom_Ry"], 1e-8)
+    assert float(rows1[-1]["contact_width"]) > 0.5
 
 
 def test_hertz_on_an_elastic_block_equals_the_drained_biphasic_one():
