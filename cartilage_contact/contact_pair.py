@@ -1,23 +1,25 @@
 """Contact between two deformable biphasic bodies: the proposed method of Chen, Chen & Hisada (2005) and the
-conventional one-pass node-to-segment (NTS) scheme (method.md sections 3-6), 2D plane strain, Q1 surfaces.
+conventional one-pass node-to-segment (NTS) scheme (method.md sections 3-6). 2D plane strain (2-node segments)
+and 3D (bilinear quads of hexahedra, triangles of tetrahedra); the kernels are in pair_kernels.py.
 
-Unknowns at the slave nodes j: lambda_j (contact traction, MPa) and pi_j (contact fluid pressure, MPa).
+Unknowns at the slave nodes j: lambda_j (contact traction, MPa) and, when either body carries fluid, pi_j
+(contact fluid pressure, MPa).
 
 Proposed (method = "proposed"): the contact virtual work is integrated over both surfaces, each with its own
-current outward normal:
+current area vector n da (outward):
     R_u(slave k)  += int_gs lambda_h N_k n_s da,       lambda_h = sum_j N_j lambda_j on slave facets
     R_u(master k) += int_gm lambda^m_h N_k n_m da,     lambda^m_i = sum_j N_j(eta_i) lambda_j
-where eta_i is the projection of master node i onto the slave surface (zero outside it); likewise the fluid
-pressure on both surfaces, in the nominal flux W: R_w += dt int pi_h N_k N dA. A uniform lambda gives a
+where eta_i is the projection of master node i onto the slave surface (zero off it); likewise the fluid
+pressure on both surfaces, in the nominal flux W: R_W += dt int pi_h N_k N dA. A uniform lambda gives a
 uniform traction on both surfaces whatever the meshes: the contact patch test passes.
 NTS (method = "nts"): concentrated forces at the slave nodes, R_u -= lambda_j A_j dg_j/dX and
-R_w += dt pi_j A_j [N_s,j at the slave node; N^m(xi_j) N_m at the master facet].
+R_W += dt pi_j A_j [N_j at the slave node; N_l(xi_j) N_f(xi_j) at the master facet].
 
 Constraints at slave nodes (both methods), semi-smooth on the gap g_j = (x_j - x_m(xi_j)) . n_m:
     active:   A_j g_j = 0,                   dt A_j (q_s,j + q_m(xi_j)) = 0
     inactive: A_j lambda_j / c_n = 0,        dt A_j pi_j = 0 (free draining)
-q = W . N / s is the outward normal fluid flux per current area (s = da/dA of the surface at the point): the
-fluid leaving one body enters the other. A_j: reference tributary length of the slave node.
+q is the outward normal fluid flux per current area: the fluid leaving one body enters the other.
+A_j: reference tributary area (length in 2D) of the slave node.
 
 Parallel: the two surfaces are small and gathered on every rank (coordinates, W, multipliers); each rank adds
 the terms of the facets of its owned cells and the constraint rows of its owned slave nodes, with global
@@ -31,37 +33,41 @@ from dolfinx import fem
 from petsc4py import PETSc
 
 from cartilage_contact import contact_geometry as cg
+from cartilage_contact import pair_kernels as pk
 
-ROT = np.array([[0.0, 1.0], [-1.0, 0.0]])            # n da = (w/2) ROT (x_b - x_a) for a 2-node segment
-MASS = np.array([[1.0 / 3.0, 1.0 / 6.0], [1.0 / 6.0, 1.0 / 3.0]])   # int N_k N_l dxi / 2 on [-1, 1]
+ADD = PETSc.InsertMode.ADD_VALUES
+CYCLIC_QUAD = [0, 1, 3, 2]        # basix quadrilateral vertex order -> contact_geometry's cyclic order
+ON_SURFACE_TOL = 1e-9            # x facet size: a point within this of a surface's rim is on the surface
 
 
 # ------------------------------------------------------------------------------------- global surfaces
 
 @dataclass
 class GlobalSurface:
-    """A boundary facet group of a Q1 mesh, gathered on every rank.
+    """A boundary facet group of a Q1 (P1) mesh, gathered on every rank.
 
-    X (n, 2) reference node coordinates (mm); facets (nf, 2) node indices, oriented so that their normal
-    (contact_geometry convention) points out of the body; mine (nf,) bool: facets of this rank's owned cells;
-    owner_here (n,) bool: nodes this rank owns; local (n,) the node's local block dof on this rank (-1: absent);
-    u_dof/w_dof: (n, 2) local unrolled dofs (or -1); N (n, 2) reference outward nodal normals; area (n,)
-    reference tributary lengths; facet_N (nf, 2) reference facet normals; L0 (nf,) reference facet lengths;
-    ends (n,) bool: nodes on a single facet (the ends of an open surface).
+    X (n, gdim) reference node coordinates (mm); facets (nf, nn) node indices in contact_geometry's order,
+    oriented so that their normals point out of the body; kind: contact_geometry facet kind; mine (nf,) bool:
+    facets of this rank's owned cells; owner_here (n,) bool: nodes this rank owns; local (n,) the node's local
+    block dof on this rank (-1: absent); N (n, gdim) reference outward nodal normals; area (n,) reference
+    tributary areas (mm^2; mm in 2D); L0 (nf,) facet sizes (mm); rim (nr, 2) the surface's boundary: node pairs
+    of rim edges (3D) or (end node, end node) pairs (2D); rim_nodes (n,) bool.
     """
     X: np.ndarray
     facets: np.ndarray
+    kind: int
     mine: np.ndarray
     owner_here: np.ndarray
     local: np.ndarray
     N: np.ndarray
     area: np.ndarray
-    facet_N: np.ndarray
     L0: np.ndarray
-    ends: np.ndarray
+    rim: np.ndarray
+    rim_nodes: np.ndarray
 
-    def gather(self, values, comm, bs=2):
+    def gather(self, values, comm, bs=None):
         """Per-node values (n, bs) of a local unrolled array (with ghosts), from the owning ranks."""
+        bs = bs or self.X.shape[1]
         out = np.zeros((len(self.X), bs))
         here = self.owner_here
         out[here] = values.reshape(-1, bs)[self.local[here]]
@@ -71,9 +77,7 @@ class GlobalSurface:
 def global_surface(tm, V, name):
     msh = tm.mesh
     comm = msh.comm
-    tdim = msh.topology.dim
-    if msh.geometry.dim != 2:
-        raise NotImplementedError("deformable contact pairs are 2D (plane strain) for now")
+    tdim, gdim = msh.topology.dim, msh.geometry.dim
     msh.topology.create_connectivity(tdim - 1, tdim)
     msh.topology.create_connectivity(tdim, tdim - 1)
     f2c = msh.topology.connectivity(tdim - 1, tdim)
@@ -81,9 +85,9 @@ def global_surface(tm, V, name):
     n_owned_cells = msh.topology.index_map(tdim).size_local
     imap = V.dofmap.index_map
     layout = V.dofmap.dof_layout
-    xdof = V.tabulate_dof_coordinates()[:, :2]
-    # each rank lists the facets of its owned cells by the global numbers of their nodes
+    xdof = V.tabulate_dof_coordinates()[:, :gdim]
     gl = imap.local_to_global(np.arange(imap.size_local + imap.num_ghosts, dtype=np.int32))
+    # each rank lists the facets of its owned cells by the global numbers of their nodes
     rows = []
     for f in tm.facets(name):
         c = f2c.links(f)[0]
@@ -92,17 +96,18 @@ def global_surface(tm, V, name):
         lf = int(np.flatnonzero(c2f.links(c) == f)[0])
         cell_dofs = V.dofmap.cell_dofs(c)
         dofs = cell_dofs[layout.entity_closure_dofs(tdim - 1, lf)]
-        centre = xdof[cell_dofs].mean(axis=0)
-        rows.append((gl[dofs], xdof[dofs], centre, comm.rank))
+        if len(dofs) == 4:
+            dofs = dofs[CYCLIC_QUAD]
+        rows.append((gl[dofs], xdof[dofs], xdof[cell_dofs].mean(axis=0), comm.rank))
     allrows = [r for part in comm.allgather(rows) for r in part]
     if not allrows:
         raise ValueError(f"contact surface {name!r} has no facets")
     gids = np.unique(np.concatenate([r[0] for r in allrows]))
     where = {int(g): i for i, g in enumerate(gids)}
-    n = len(gids)
-    X = np.zeros((n, 2))
-    facets = np.zeros((len(allrows), 2), dtype=np.int64)
-    inside = np.zeros((len(allrows), 2))
+    n, nn = len(gids), len(allrows[0][0])
+    X = np.zeros((n, gdim))
+    facets = np.zeros((len(allrows), nn), dtype=np.int64)
+    inside = np.zeros((len(allrows), gdim))
     mine = np.zeros(len(allrows), dtype=bool)
     for e, (g, x, centre, rank) in enumerate(allrows):
         facets[e] = [where[int(v)] for v in g]
@@ -110,25 +115,64 @@ def global_surface(tm, V, name):
         inside[e] = centre
         mine[e] = rank == comm.rank
     facets = cg.orient_facets(X, facets, inside)
-    # local presence and ownership of the nodes
+    kind = cg.facet_kind(gdim, nn)
     local = np.full(n, -1, dtype=np.int64)
     g2l = {int(g): i for i, g in enumerate(gl)}
     for i, g in enumerate(gids):
         local[i] = g2l.get(int(g), -1)
     owner_here = (local >= 0) & (local < imap.size_local)
-    t = X[facets[:, 1]] - X[facets[:, 0]]
-    L0 = np.linalg.norm(t, axis=1)
-    facet_N = (t @ ROT.T) / L0[:, None]
-    N = np.zeros((n, 2))
+    # reference nodal normals and tributary areas by the facet rule
+    pts, wq = pk.facet_rule(kind)
+    Nq, dNq, _ = pk.shape_tables(kind, pts)
     area = np.zeros(n)
-    count = np.zeros(n, dtype=int)
-    for e, (a, b) in enumerate(facets):
-        for j in (a, b):
-            N[j] += 0.5 * L0[e] * facet_N[e]
-            area[j] += 0.5 * L0[e]
-            count[j] += 1
+    pk.tributary_areas(X, facets, Nq, dNq, wq, area, np.zeros((len(facets), nn, nn * gdim)))
+    N = np.zeros((n, gdim))
+    r = np.zeros((len(facets), nn * gdim))
+    pk.surface_work(X, facets, np.arange(len(facets)), np.ones(n), Nq, dNq, wq, r,
+                    np.zeros((len(facets), nn * gdim, nn)), np.zeros((len(facets), nn * gdim, nn * gdim)))
+    np.add.at(N, facets.ravel(), r.reshape(-1, gdim))
     N /= np.linalg.norm(N, axis=1)[:, None]
-    return GlobalSurface(X, facets, mine, owner_here, local, N, area, facet_N, L0, count == 1)
+    L0 = np.max(np.linalg.norm(X[facets] - X[facets[:, :1]], axis=2), axis=1)
+    rim = _rim(facets, gdim)
+    rim_nodes = np.zeros(n, dtype=bool)
+    rim_nodes[rim.ravel()] = True
+    return GlobalSurface(X, facets, kind, mine, owner_here, local, N, area, L0, rim, rim_nodes)
+
+
+def _rim(facets, gdim):
+    """The boundary of a surface: in 2D its end nodes (as (j, j) pairs), in 3D the edges of a single facet."""
+    if gdim == 2:
+        nodes, count = np.unique(facets.ravel(), return_counts=True)
+        ends = nodes[count == 1]
+        return np.column_stack([ends, ends])
+    edges = np.sort(np.stack([facets, np.roll(facets, -1, axis=1)], axis=2).reshape(-1, 2), axis=1)
+    uniq, count = np.unique(edges, axis=0, return_counts=True)
+    return uniq[count == 1]
+
+
+def off_surface(proj, points, target, x_target):
+    """(n,) bool: points whose projection onto the target surface is missing or lies beyond its rim (clamped
+    to a rim edge/vertex with a tangential offset): such points have no partner."""
+    off = proj.facet < 0
+    clamped = np.flatnonzero(~off & (proj.region != cg.REGION_FACE))
+    if len(clamped) == 0:
+        return off
+    h = float(np.mean(target.L0))
+    tol = ON_SURFACE_TOL * h
+    a, b = x_target[target.rim[:, 0]], x_target[target.rim[:, 1]]
+    ab = b - a
+    ab2 = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300)
+    normal = np.zeros(points.shape[1])
+    for i in clamped:
+        xm = proj.x_m[i]
+        s = np.clip(np.einsum("ij,ij->i", xm - a, ab) / ab2, 0.0, 1.0)
+        if np.min(np.linalg.norm(a + s[:, None] * ab - xm, axis=1)) > tol:
+            continue                       # clamped to an interior edge/vertex: a kink of the surface
+        xe = np.ascontiguousarray(x_target[target.facets[proj.facet[i]]])
+        cg._facet_normal(xe, target.kind, np.ascontiguousarray(proj.xi[i]), normal)
+        r = points[i] - xm
+        off[i] = np.linalg.norm(r - np.dot(r, normal) * normal) > tol
+    return off
 
 
 # ---------------------------------------------------------------------------------------- the plug-in
@@ -146,64 +190,81 @@ class ContactPair:
     u_bc_mask: np.ndarray
     w_bc_mask: np.ndarray
     search_radius: float
-    fluid: bool = True          # False: neither side carries fluid; pi = 0 everywhere (no flux constraint)
-    gdim: int = 2
+    fluid: bool = True          # False: neither side carries fluid: no pi unknowns, no flux constraint
     t: float = 0.0
     active_changed: bool = True
     changes_in_step: int = 0
     state: dict = field(default_factory=dict)
 
+    FREEZE_AFTER = 8     # active-set changes within one Newton solve before the set is frozen for that solve
+
     def __post_init__(self):
         s = self.slave
         comm = self.comm
+        self.gdim = s.X.shape[1]
         owned_nodes = np.flatnonzero(s.owner_here)
         self.n_owned = len(owned_nodes)
-        self.n_local = 2 * self.n_owned
+        per_node = 2 if self.fluid else 1
+        self.n_local = per_node * self.n_owned
         sizes = comm.allgather(self.n_local)
         start = int(np.sum(sizes[:comm.rank]))
         self.z_size = int(np.sum(sizes))
         IT = PETSc.IntType
         # z numbering: on each rank [lambda of its owned slave nodes, pi of them]
         lam_index = np.full(len(s.X), -1, dtype=np.int64)
-        pi_index = np.full(len(s.X), -1, dtype=np.int64)
         lam_index[owned_nodes] = start + np.arange(self.n_owned)
-        pi_index[owned_nodes] = start + self.n_owned + np.arange(self.n_owned)
         self.lam_index = comm.allreduce(np.where(lam_index >= 0, lam_index, 0)).astype(IT)
-        self.pi_index = comm.allreduce(np.where(pi_index >= 0, pi_index, 0)).astype(IT)
-        self.owned_nodes = owned_nodes
+        if self.fluid:
+            pi_index = np.full(len(s.X), -1, dtype=np.int64)
+            pi_index[owned_nodes] = start + self.n_owned + np.arange(self.n_owned)
+            self.pi_index = comm.allreduce(np.where(pi_index >= 0, pi_index, 0)).astype(IT)
+        self.owned_nodes = owned_nodes.astype(np.int64)
         self.active = np.zeros(len(s.X), dtype=bool)          # meaningful at owned nodes
         self.previous_facet = np.full(len(s.X), -1, dtype=np.int64)
         self.previous_master_facet = np.full(len(self.master.X), -1, dtype=np.int64)
         self.h_ref = float(np.mean(s.L0))
-        self.slave_facets_of = [[] for _ in range(len(s.X))]
-        for e, (a, b) in enumerate(s.facets):
-            self.slave_facets_of[a].append(e)
-            self.slave_facets_of[b].append(e)
+        self.rules = {}
+        for surf in (s, self.master):
+            pts, wq = pk.facet_rule(surf.kind)
+            Nq, dNq, _ = pk.shape_tables(surf.kind, pts)
+            self.rules[surf.kind] = (Nq, dNq, wq)
+        # reference (dt-free) fluid blocks int N_k N_l N dA of both surfaces' own facets
+        self.fluid_coef = {}
+        for key, surf in (("s", s), ("m", self.master)):
+            which = np.flatnonzero(surf.mine)
+            self.fluid_coef[key] = self._work(surf, surf.X, np.zeros(len(surf.X)), which)[1]
 
     @property
     def comm(self):
         return self.u.function_space.mesh.comm
 
+    def _work(self, surf, x, values, which):
+        nn, d = surf.facets.shape[1], self.gdim
+        r = np.zeros((len(which), nn * d))
+        coef = np.zeros((len(which), nn * d, nn))
+        dr_dx = np.zeros((len(which), nn * d, nn * d))
+        pk.surface_work(x, surf.facets, which.astype(np.int64), values, *self.rules[surf.kind], r, coef, dr_dx)
+        return r, coef, dr_dx
+
     def bind(self, u_global, w_global):
         """Global bulk indices of u and W at every node of both surfaces (gathered)."""
         comm = self.comm
+        d = self.gdim
         for surf, key in ((self.slave, "s"), (self.master, "m")):
-            ug = np.zeros((len(surf.X), 2), dtype=np.int64)
-            wg = np.zeros((len(surf.X), 2), dtype=np.int64)
+            ug = np.zeros((len(surf.X), d), dtype=np.int64)
+            wg = np.zeros((len(surf.X), d), dtype=np.int64)
             here = surf.owner_here
-            idx = surf.local[here][:, None] * 2 + np.arange(2)[None, :]
+            idx = surf.local[here][:, None] * d + np.arange(d)[None, :]
             ug[here] = u_global(idx)
             wg[here] = w_global(idx)
             setattr(self, f"u_{key}", comm.allreduce(ug).astype(PETSc.IntType))
             setattr(self, f"w_{key}", comm.allreduce(wg).astype(PETSc.IntType))
-            keep_u = np.ones((len(surf.X), 2))
-            keep_w = np.ones((len(surf.X), 2))
+            keep_u = np.ones((len(surf.X), d))
+            keep_w = np.ones((len(surf.X), d))
             keep_u[here] = self.u_bc_mask[idx]
             keep_w[here] = self.w_bc_mask[idx]
             setattr(self, f"keep_u_{key}", comm.allreduce(keep_u - 1) + 1)
             setattr(self, f"keep_w_{key}", comm.allreduce(keep_w - 1) + 1)
-
-    FREEZE_AFTER = 8     # active-set changes within one Newton solve before the set is frozen for that solve
 
     def set_time(self, t):
         self.t = t
@@ -220,20 +281,23 @@ class ContactPair:
         u, W = self.u.x.array, self.W.x.array
         xs = s.X + s.gather(u, comm)
         xm = m.X + m.gather(u, comm)
-        Ws = s.gather(W, comm)
-        Wm = m.gather(W, comm)
         lam = z_full[self.lam_index]
-        pi = z_full[self.pi_index]
-        # slave nodes on the master surface
+        pi = z_full[self.pi_index] if self.fluid else np.zeros(len(s.X))
         proj = self._project(xs, xm, m.facets, self.previous_facet)
         self.previous_facet = proj.facet.copy()
-        geo = {"xs": xs, "xm": xm, "Ws": Ws, "Wm": Wm, "lam": lam, "pi": pi, "proj": proj,
-               "stretch": self._stretch_slave(xs)}
-        self.state_geo = geo
+        area = np.zeros(len(s.X))
+        darea = np.zeros((len(s.facets), s.facets.shape[1], s.facets.shape[1] * self.gdim))
+        pk.tributary_areas(xs, s.facets, *self.rules[s.kind], area, darea)
+        geo = {"xs": xs, "xm": xm, "lam": lam, "pi": pi, "proj": proj, "stretch": area / s.area,
+               "darea": darea, "off": off_surface(proj, xs, m, xm)}
+        if self.fluid:
+            geo["Ws"] = s.gather(W, comm)
+            geo["Wm"] = m.gather(W, comm)
         if self.method == "proposed":
             back = self._project(xm, xs, s.facets, self.previous_master_facet)
             self.previous_master_facet = back.facet.copy()
             geo["back"] = back
+            geo["back_off"] = off_surface(back, xm, s, xs)
         return geo
 
     def _project(self, points, xnodes, facets, previous):
@@ -242,21 +306,10 @@ class ContactPair:
         cand = cg.candidates(points, grid, self.search_radius)
         return cg.project_points(points, xnodes, facets, cand, previous)
 
-    def _stretch_slave(self, xs):
-        """s_j = current / reference tributary length at the slave nodes."""
-        s = self.slave
-        L = np.linalg.norm(xs[s.facets[:, 1]] - xs[s.facets[:, 0]], axis=1)
-        cur = np.zeros(len(s.X))
-        np.add.at(cur, s.facets[:, 0], 0.5 * L)
-        np.add.at(cur, s.facets[:, 1], 0.5 * L)
-        return cur / s.area
-
     def update_active(self, geo):
         proj = geo["proj"]
         lam = geo["lam"]
-        # a slave node beyond the ends of the master surface has no partner: it stays inactive
-        found = np.array([proj.facet[j] >= 0 and not _beyond_end(proj, j, self.master, geo["xm"], geo["xs"])
-                          for j in range(len(proj.facet))], dtype=bool)
+        found = ~geo["off"]        # a slave node beyond the master surface's rim has no partner: inactive
         # touching nodes (gap zero to round-off) count as active: a body resting on one node is supported
         active = found & (lam / self.c_n - proj.gap > -1e-12 * self.h_ref)
         mine = self.slave.owner_here
@@ -283,326 +336,210 @@ class ContactPair:
         geo = self._geometry(z_full)
         self.update_active(geo)
         self.state = geo
-        ADD = PETSc.InsertMode.ADD_VALUES
         dt = float(self.dt.value)
         if self.method == "proposed":
-            self._proposed_residual(geo, b_bulk, dt)
+            self._proposed_terms(geo, dt)
         else:
-            self._nts_residual(geo, b_bulk, dt)
-        rows_l, vals_l, rows_p, vals_p = self._constraint_rows(geo, dt)
-        b_z.setValues(rows_l, vals_l, addv=ADD)
-        b_z.setValues(rows_p, vals_p, addv=ADD)
+            self._nts_terms(geo, dt)
+        self._constraint_terms(geo, dt)
+        for rows, vals in geo["bulk_rhs"]:
+            b_bulk.setValues(rows, vals, addv=ADD)
+        k = self.owned_nodes
+        b_z.setValues(self.lam_index[k], geo["res_lam"], addv=ADD)
+        if self.fluid:
+            b_z.setValues(self.pi_index[k], geo["res_pi"], addv=ADD)
 
-    def _master_values(self, geo, values):
-        """lambda^m (or pi^m) at the master nodes: slave values interpolated at the master nodes' projections
-        onto the slave surface; zero where the projection falls off the slave surface."""
+    def _proposed_terms(self, geo, dt):
+        """Facet integrals over both surfaces (residual contributions and the blocks for the Jacobian)."""
+        s, m = self.slave, self.master
+        d = self.gdim
         back = geo["back"]
-        s = self.slave
-        out = np.zeros(len(self.master.X))
-        for i, (f, xi, reg) in enumerate(zip(back.facet, back.xi[:, 0], back.region)):
-            if f < 0 or self._off_surface(back, i):
-                continue
-            a, b = s.facets[f]
-            out[i] = 0.5 * (1 - xi) * values[a] + 0.5 * (1 + xi) * values[b]
-        return out
+        nm, nn_s = len(m.X), s.facets.shape[1]
+        lam_m, pi_m = np.zeros(nm), np.zeros(nm)
+        shape = np.zeros((nm, nn_s))
+        dlam, dpi = np.zeros((nm, d * (nn_s + 1))), np.zeros((nm, d * (nn_s + 1)))
+        back_facet = np.zeros(nm, dtype=np.int64)
+        pk.master_values(geo["xm"], geo["xs"], s.facets, back.facet, ~geo["back_off"], geo["lam"], geo["pi"],
+                         lam_m, pi_m, shape, dlam, dpi, back_facet)
+        geo.update(lam_m=lam_m, pi_m=pi_m, shape_m=shape, dlam_m=dlam, dpi_m=dpi, back_facet=back_facet)
+        rhs = []
+        for key, surf, x, lam, pi in (("s", s, geo["xs"], geo["lam"], geo["pi"]), ("m", m, geo["xm"], lam_m, pi_m)):
+            which = np.flatnonzero(surf.mine)
+            r, coef, dr_dx = self._work(surf, x, lam, which)
+            F = surf.facets[which]
+            ug, ku = _per_facet(getattr(self, f"u_{key}"), F), _per_facet(getattr(self, f"keep_u_{key}"), F)
+            rhs.append((ug.ravel(), (r * ku).ravel()))
+            geo[f"work_{key}"] = (which, F, coef, dr_dx, ug, ku)
+            if self.fluid:
+                wg, kw = _per_facet(getattr(self, f"w_{key}"), F), _per_facet(getattr(self, f"keep_w_{key}"), F)
+                rw = dt * np.einsum("epl,el->ep", self.fluid_coef[key], pi[F])
+                rhs.append((wg.ravel(), (rw * kw).ravel()))
+                geo[f"fluid_{key}"] = (wg, kw)
+        geo["bulk_rhs"] = rhs
 
-    def _off_surface(self, back, i):
-        """A master node projects off the slave surface (and carries nothing) when beyond its ends."""
-        return _beyond_end(back, i, self.slave, self.state_geo["xs"], self.state_geo["xm"])
-
-    def _proposed_residual(self, geo, b, dt):
+    def _nts_terms(self, geo, dt):
         s, m = self.slave, self.master
-        ADD = PETSc.InsertMode.ADD_VALUES
-        lam_m = self._master_values(geo, geo["lam"])
-        pi_m = self._master_values(geo, geo["pi"])
-        for surf, x, lam, pi, key in ((s, geo["xs"], geo["lam"], geo["pi"], "s"), (m, geo["xm"], lam_m, pi_m, "m")):
-            ug, wg = getattr(self, f"u_{key}"), getattr(self, f"w_{key}")
-            ku, kw = getattr(self, f"keep_u_{key}"), getattr(self, f"keep_w_{key}")
-            for e in np.flatnonzero(surf.mine):
-                a, bb = surf.facets[e]
-                nodes = [a, bb]
-                nda = ROT @ (x[bb] - x[a])                      # n da / (w/2), current
-                NdA = ROT @ (surf.X[bb] - surf.X[a])            # N dA / (w/2), reference
-                lk = MASS @ lam[nodes]
-                pk = MASS @ pi[nodes]
-                r_u = np.outer(lk, nda)
-                r_w = dt * np.outer(pk, NdA)
-                b.setValues(ug[nodes].ravel(), (r_u * ku[nodes]).ravel(), addv=ADD)
-                b.setValues(wg[nodes].ravel(), (r_w * kw[nodes]).ravel(), addv=ADD)
+        d = self.gdim
+        k = self.owned_nodes
+        mm = d * (m.facets.shape[1] + 1)
+        nj = len(k)
+        ru, rw = np.zeros((nj, mm)), np.zeros((nj, mm))
+        dru_dx, drw_dx = np.zeros((nj, mm, mm)), np.zeros((nj, mm, mm))
+        dru_dlam, drw_dpi = np.zeros((nj, mm)), np.zeros((nj, mm))
+        pfacet = geo["proj"].facet
+        pk.nts_terms(geo["xs"], geo["xm"], m.X, m.facets, k, pfacet, geo["lam"], geo["pi"], s.area, s.N,
+                     dt, ru, dru_dx, dru_dlam, rw, drw_dpi, drw_dx)
+        has = pfacet[k] >= 0
+        kk, F = k[has], m.facets[pfacet[k[has]]]
+        rows_u = _stack(self.u_s[kk], self.u_m[F])
+        keep_u = _stack(self.keep_u_s[kk], self.keep_u_m[F])
+        rhs = [(rows_u.ravel(), (ru[has] * keep_u).ravel())]
+        nts = {"nodes": kk, "rows_u": rows_u, "keep_u": keep_u, "dru_dx": dru_dx[has], "dru_dlam": dru_dlam[has]}
+        if self.fluid:
+            rows_w = _stack(self.w_s[kk], self.w_m[F])
+            keep_w = _stack(self.keep_w_s[kk], self.keep_w_m[F])
+            rhs.append((rows_w.ravel(), (rw[has] * keep_w).ravel()))
+            nts.update(rows_w=rows_w, keep_w=keep_w, drw_dx=drw_dx[has], drw_dpi=drw_dpi[has])
+        geo["nts"] = nts
+        geo["bulk_rhs"] = rhs
 
-    def _nts_residual(self, geo, b, dt):
+    def _constraint_terms(self, geo, dt):
         s, m = self.slave, self.master
-        ADD = PETSc.InsertMode.ADD_VALUES
-        proj = geo["proj"]
-        for j in self.owned_nodes:
-            f = proj.facet[j]
-            if f < 0:
-                continue
-            lin = cg.pair_linearization(geo["xs"][j], geo["xm"][m.facets[f]])
-            dg = _dg(lin)
-            nodes_m = m.facets[f]
-            xi = proj.xi[j, 0]
-            Nm = np.array([0.5 * (1 - xi), 0.5 * (1 + xi)])
-            A = s.area[j]
-            lam, pi = geo["lam"][j], geo["pi"][j]
-            rows = np.concatenate([self.u_s[j], self.u_m[nodes_m].ravel()])
-            keep = np.concatenate([self.keep_u_s[j], self.keep_u_m[nodes_m].ravel()])
-            b.setValues(rows, -lam * A * dg * keep, addv=ADD)
-            rw = np.concatenate([dt * pi * A * s.N[j], dt * pi * A * np.outer(Nm, m.facet_N[f]).ravel()])
-            rows_w = np.concatenate([self.w_s[j], self.w_m[nodes_m].ravel()])
-            keep_w = np.concatenate([self.keep_w_s[j], self.keep_w_m[nodes_m].ravel()])
-            b.setValues(rows_w, rw * keep_w, addv=ADD)
-
-    def _flux(self, geo, j):
-        """q_s,j + q_m(xi_j): outward normal fluxes per current area of both bodies at slave node j."""
-        s, m = self.slave, self.master
-        proj = geo["proj"]
-        f = proj.facet[j]
-        a, b = m.facets[f]
-        xi = proj.xi[j, 0]
-        Nm = np.array([0.5 * (1 - xi), 0.5 * (1 + xi)])
-        stretch_s = geo["stretch"][j]
-        stretch_m = np.linalg.norm(geo["xm"][b] - geo["xm"][a]) / m.L0[f]
-        q_s = geo["Ws"][j] @ s.N[j] / stretch_s
-        q_m = (Nm @ geo["Wm"][[a, b]]) @ m.facet_N[f] / stretch_m
-        return q_s + q_m
-
-    def _constraint_rows(self, geo, dt):
-        s = self.slave
-        proj = geo["proj"]
-        rows_l, vals_l, rows_p, vals_p = [], [], [], []
-        for j in self.owned_nodes:
-            A = s.area[j]
-            rows_l.append(self.lam_index[j])
-            rows_p.append(self.pi_index[j])
-            if self.active[j]:
-                vals_l.append(A * proj.gap[j])
-            else:
-                vals_l.append(A * geo["lam"][j] / self.c_n)
-            if self.active[j] and self.fluid:
-                vals_p.append(dt * A * self._flux(geo, j))
-            else:
-                vals_p.append(dt * A * geo["pi"][j])
-        IT = PETSc.IntType
-        return np.array(rows_l, IT), np.array(vals_l), np.array(rows_p, IT), np.array(vals_p)
+        d = self.gdim
+        k = self.owned_nodes
+        nj, mm = len(k), d * (m.facets.shape[1] + 1)
+        res_lam, res_pi, q_s = np.zeros(nj), np.zeros(nj), np.zeros(nj)
+        gap_row, flux_w, flux_x = np.zeros((nj, mm)), np.zeros((nj, mm)), np.zeros((nj, mm))
+        Ws = geo["Ws"] if self.fluid else np.zeros_like(geo["xs"])
+        Wm = geo["Wm"] if self.fluid else np.zeros_like(geo["xm"])
+        pk.constraint_rows(geo["xs"], geo["xm"], Ws, Wm, m.X, m.facets, k, geo["proj"].facet, self.active,
+                           self.fluid, geo["lam"], geo["pi"], s.area, s.N, geo["stretch"], self.c_n, dt,
+                           res_lam, res_pi, gap_row, flux_w, flux_x, q_s)
+        geo.update(res_lam=res_lam, res_pi=res_pi, gap_row=gap_row, flux_w=flux_w, flux_x=flux_x, q_s=q_s)
 
     # ------------------------------------------------------------------------------------- Jacobian
     def jacobian(self, A00, B, C, Z):
         geo = self.state
         dt = float(self.dt.value)
-        ADD = PETSc.InsertMode.ADD_VALUES
         if self.method == "proposed":
             self._proposed_jacobian(geo, dt, A00, B)
         else:
-            self._nts_jacobian(geo, dt, A00, B)
-        self._constraint_jacobian(geo, dt, C, Z, ADD)
+            self._nts_jacobian(geo, A00, B)
+        self._constraint_jacobian(geo, dt, C, Z)
 
     def _proposed_jacobian(self, geo, dt, A00, B):
-        s, m = self.slave, self.master
-        ADD = PETSc.InsertMode.ADD_VALUES
-        # slave side: r_k = (M lam)_k ROT (x_b - x_a); pi side constant in the state
-        x = geo["xs"]
-        for e in np.flatnonzero(s.mine):
-            nodes = list(s.facets[e])
-            a, b = nodes
-            nda = ROT @ (x[b] - x[a])
-            NdA = ROT @ (s.X[b] - s.X[a])
-            lk = MASS @ geo["lam"][nodes]
-            rows = self.u_s[nodes].ravel()
-            keep = self.keep_u_s[nodes].ravel()[:, None]
-            # d r / d x: node b +ROT, node a -ROT, scaled by (M lam)_k
-            A00.setValues(rows, self.u_s[nodes].ravel(), _segment_stiffness(lk) * keep, addv=ADD)
-            Bl = np.einsum("kl,i->kil", MASS, nda).reshape(4, 2)
-            B.setValues(rows, self.lam_index[nodes], Bl * keep, addv=ADD)
-            Bp = dt * np.einsum("kl,i->kil", MASS, NdA).reshape(4, 2)
-            B.setValues(self.w_s[nodes].ravel(), self.pi_index[nodes], Bp * self.keep_w_s[nodes].ravel()[:, None],
-                        addv=ADD)
-        # master side: values lambda^m_i = N(eta_i) . lambda(slave facet of i): derivatives in lambda and in
-        # the coordinates of node i and of its slave facet (through eta_i)
-        back = geo["back"]
-        lam_m = self._master_values(geo, geo["lam"])
-        dval = self._master_value_derivatives(geo, back)
-        xm = geo["xm"]
-        for e in np.flatnonzero(m.mine):
-            nodes = list(m.facets[e])
-            a, b = nodes
-            nda = ROT @ (xm[b] - xm[a])
-            NdA = ROT @ (m.X[b] - m.X[a])
-            lk = MASS @ lam_m[nodes]
-            rows = self.u_m[nodes].ravel()
-            keep = self.keep_u_m[nodes].ravel()[:, None]
-            rows_w = self.w_m[nodes].ravel()
-            keep_w = self.keep_w_m[nodes].ravel()[:, None]
-            A00.setValues(rows, self.u_m[nodes].ravel(), _segment_stiffness(lk) * keep, addv=ADD)
-            for l_local, i in enumerate(nodes):          # chain rule through lambda^m_i (and pi^m_i)
-                d = dval[i]
-                if d is None:
-                    continue
-                coef_u = np.outer(MASS[:, l_local], nda).reshape(4)        # d r_u / d lambda^m_i
-                coef_w = dt * np.outer(MASS[:, l_local], NdA).reshape(4)   # d r_w / d pi^m_i
-                B.setValues(rows, self.lam_index[d["slave_nodes"]], np.outer(coef_u, d["N"]) * keep, addv=ADD)
-                B.setValues(rows_w, self.pi_index[d["slave_nodes"]], np.outer(coef_w, d["N"]) * keep_w, addv=ADD)
-                cols = np.concatenate([self.u_m[i], self.u_s[d["slave_nodes"]].ravel()])
-                dlam_dX = d["dN"] @ geo["lam"][d["slave_nodes"]] * d["dxi"]    # (6,)
-                dpi_dX = d["dN"] @ geo["pi"][d["slave_nodes"]] * d["dxi"]
-                A00.setValues(rows, cols, np.outer(coef_u, dlam_dX) * keep, addv=ADD)
-                A00.setValues(rows_w, cols, np.outer(coef_w, dpi_dX) * keep_w, addv=ADD)
-
-    def _master_value_derivatives(self, geo, back):
-        """Per master node: slave facet nodes, N(eta), dN/deta and d eta / dX over [x_i, x_a, x_b]."""
         s = self.slave
-        out = [None] * len(self.master.X)
-        for i in range(len(self.master.X)):
-            f = back.facet[i]
-            if f < 0 or self._off_surface(back, i):
+        IT = PETSc.IntType
+        for key in ("s", "m"):
+            which, F, coef, dr_dx, ug, ku = geo[f"work_{key}"]
+            if len(F) == 0:
                 continue
-            nodes = s.facets[f]
-            xi = back.xi[i, 0]
-            N = np.array([0.5 * (1 - xi), 0.5 * (1 + xi)])
-            if back.region[i] == cg.REGION_FACE:
-                dxi = cg.xi_gradient(geo["xm"][i], geo["xs"][nodes])[0]
-            else:
-                dxi = np.zeros(6)                               # clamped at a vertex: xi does not move
-            out[i] = {"slave_nodes": nodes, "N": N, "dN": np.array([-0.5, 0.5]), "dxi": dxi}
-        return out
+            A00.setValuesRCV(ug, ug, dr_dx * ku[:, :, None], addv=ADD)
+            if key == "s":
+                B.setValuesRCV(ug, self.lam_index[F], coef * ku[:, :, None], addv=ADD)
+                if self.fluid:
+                    wg, kw = geo["fluid_s"]
+                    B.setValuesRCV(wg, self.pi_index[F], dt * self.fluid_coef["s"] * kw[:, :, None], addv=ADD)
+                continue
+            # master side: lambda^m_i = N(eta_i) . lambda(slave facet of i): derivatives in the slave lambdas
+            # and, through eta_i, in the coordinates of node i and of its slave facet
+            e_idx, l_idx = np.nonzero(geo["back_facet"][F] >= 0)
+            if len(e_idx) == 0:
+                continue
+            nodes = F[e_idx, l_idx]
+            sf = s.facets[geo["back_facet"][nodes]]
+            c_u = coef[e_idx, :, l_idx] * ku[e_idx]                    # d r_u / d lambda^m_i, (nb, nn d)
+            rows = ug[e_idx]
+            B.setValuesRCV(rows, self.lam_index[sf], c_u[:, :, None] * geo["shape_m"][nodes][:, None, :], addv=ADD)
+            cols = _stack(self.u_m[nodes], self.u_s[sf])
+            A00.setValuesRCV(rows, cols.astype(IT), c_u[:, :, None] * geo["dlam_m"][nodes][:, None, :], addv=ADD)
+            if self.fluid:
+                wg, kw = geo["fluid_m"]
+                c_w = dt * self.fluid_coef["m"][e_idx, :, l_idx] * kw[e_idx]
+                B.setValuesRCV(wg[e_idx], self.pi_index[sf], c_w[:, :, None] * geo["shape_m"][nodes][:, None, :],
+                               addv=ADD)
+                A00.setValuesRCV(wg[e_idx], cols.astype(IT), c_w[:, :, None] * geo["dpi_m"][nodes][:, None, :],
+                                 addv=ADD)
 
-    def _nts_jacobian(self, geo, dt, A00, B):
-        s, m = self.slave, self.master
-        ADD = PETSc.InsertMode.ADD_VALUES
-        proj = geo["proj"]
-        for j in self.owned_nodes:
-            f = proj.facet[j]
-            if f < 0:
-                continue
-            nodes_m = m.facets[f]
-            lin = cg.pair_linearization(geo["xs"][j], geo["xm"][nodes_m])
-            dg, d2g, dxi = _dg(lin), _d2g(lin), _dxi(lin)
-            A = s.area[j]
-            lam, pi = geo["lam"][j], geo["pi"][j]
-            rows = np.concatenate([self.u_s[j], self.u_m[nodes_m].ravel()])
-            keep = np.concatenate([self.keep_u_s[j], self.keep_u_m[nodes_m].ravel()])[:, None]
-            A00.setValues(rows, rows, -lam * A * d2g * keep, addv=ADD)
-            B.setValues(rows, [self.lam_index[j]], (-A * dg)[:, None] * keep, addv=ADD)
-            # fluid: slave row fixed; master rows move with xi
-            xi = proj.xi[j, 0]
-            Nm = np.array([0.5 * (1 - xi), 0.5 * (1 + xi)])
-            rows_w = np.concatenate([self.w_s[j], self.w_m[nodes_m].ravel()])
-            keep_w = np.concatenate([self.keep_w_s[j], self.keep_w_m[nodes_m].ravel()])[:, None]
-            col = np.concatenate([A * s.N[j], A * np.outer(Nm, m.facet_N[f]).ravel()]) * dt
-            B.setValues(rows_w, [self.pi_index[j]], col[:, None] * keep_w, addv=ADD)
-            dNm = np.array([-0.5, 0.5])
-            dcol = np.concatenate([np.zeros(2), dt * pi * A * np.outer(dNm, m.facet_N[f]).ravel()])
-            A00.setValues(rows_w, rows, np.outer(dcol, dxi) * keep_w, addv=ADD)
+    def _nts_jacobian(self, geo, A00, B):
+        nts = geo["nts"]
+        kk = nts["nodes"]
+        if len(kk) == 0:
+            return
+        rows_u, keep_u = nts["rows_u"], nts["keep_u"]
+        A00.setValuesRCV(rows_u, rows_u, nts["dru_dx"] * keep_u[:, :, None], addv=ADD)
+        B.setValuesRCV(rows_u, self.lam_index[kk][:, None], (nts["dru_dlam"] * keep_u)[:, :, None], addv=ADD)
+        if self.fluid:
+            rows_w, keep_w = nts["rows_w"], nts["keep_w"]
+            B.setValuesRCV(rows_w, self.pi_index[kk][:, None], (nts["drw_dpi"] * keep_w)[:, :, None], addv=ADD)
+            A00.setValuesRCV(rows_w, rows_u, nts["drw_dx"] * keep_w[:, :, None], addv=ADD)
 
-    def _constraint_jacobian(self, geo, dt, C, Z, ADD):
+    def _constraint_jacobian(self, geo, dt, C, Z):
         s, m = self.slave, self.master
-        proj = geo["proj"]
-        stretch = geo["stretch"]
-        for j in self.owned_nodes:
-            A = s.area[j]
-            lj, pj = self.lam_index[j], self.pi_index[j]
-            f = proj.facet[j]
-            if not self.active[j]:
-                Z.setValues([lj], [lj], [A / self.c_n], addv=ADD)
-                Z.setValues([pj], [pj], [dt * A], addv=ADD)
-                continue
-            nodes_m = m.facets[f]
-            lin = cg.pair_linearization(geo["xs"][j], geo["xm"][nodes_m])
-            cols = np.concatenate([self.u_s[j], self.u_m[nodes_m].ravel()])
-            C.setValues([lj], cols, (A * _dg(lin))[None, :], addv=ADD)
-            Z.setValues([lj], [lj], [0.0], addv=ADD)
-            if not self.fluid:
-                Z.setValues([pj], [pj], [dt * A], addv=ADD)
-                continue
-            Z.setValues([pj], [pj], [0.0], addv=ADD)
-            # flux row: q_s = W_j . N_j / s_j,  q_m = (N(xi) W_m) . N_f / s_f
-            a, b = nodes_m
-            xi = proj.xi[j, 0]
-            Nm = np.array([0.5 * (1 - xi), 0.5 * (1 + xi)])
-            s_f = np.linalg.norm(geo["xm"][b] - geo["xm"][a]) / m.L0[f]
-            t_f = (geo["xm"][b] - geo["xm"][a]) / (m.L0[f] * s_f)
-            Wm_xi = Nm @ geo["Wm"][[a, b]]
-            q_m = Wm_xi @ m.facet_N[f] / s_f
-            q_s = geo["Ws"][j] @ s.N[j] / stretch[j]
-            cw = np.concatenate([s.N[j] / stretch[j], (np.outer(Nm, m.facet_N[f]) / s_f).ravel()])
-            C.setValues([pj], np.concatenate([self.w_s[j], self.w_m[nodes_m].ravel()]), dt * A * cw[None, :],
-                        addv=ADD)
-            # geometry: xi moves (sliding), the master facet and the slave tributary lengths stretch
-            dq_dxi = (0.5 * (geo["Wm"][b] - geo["Wm"][a])) @ m.facet_N[f] / s_f
-            dxi = _dxi(lin)                                                  # over [x_j, x_a, x_b]
-            dsf = np.concatenate([-t_f, t_f]) / m.L0[f]                      # d s_f / d [x_a, x_b]
-            row = dq_dxi * dxi
-            row[2:] += -q_m / s_f * dsf
-            C.setValues([pj], cols, dt * A * row[None, :], addv=ADD)
-            # slave stretch: s_j = sum over its facets of L_e / 2 / A_j
-            for e in self.slave_facets_of[j]:
-                sa, sb = s.facets[e]
-                te = geo["xs"][sb] - geo["xs"][sa]
-                te = te / np.linalg.norm(te)
-                ds = 0.5 * np.concatenate([-te, te]) / s.area[j]
-                C.setValues([pj], self.u_s[[sa, sb]].ravel(), (-dt * A * q_s / stretch[j] * ds)[None, :],
-                            addv=ADD)
+        IT = PETSc.IntType
+        k = self.owned_nodes
+        if len(k) == 0:
+            return
+        act = self.active[k]
+        A = s.area[k]
+        lam_rows = self.lam_index[k]
+        # diagonal Z entries (explicit zeros on active rows keep the pattern)
+        Z.setValuesRCV(lam_rows[:, None], lam_rows[:, None], np.where(act, 0.0, A / self.c_n)[:, None, None],
+                       addv=ADD)
+        ka = k[act]
+        if len(ka):
+            F = m.facets[geo["proj"].facet[ka]]
+            cols_u = _stack(self.u_s[ka], self.u_m[F]).astype(IT)
+            C.setValuesRCV(self.lam_index[ka][:, None], cols_u, geo["gap_row"][act][:, None, :], addv=ADD)
+        if not self.fluid:
+            return
+        pi_rows = self.pi_index[k]
+        Z.setValuesRCV(pi_rows[:, None], pi_rows[:, None], np.where(act, 0.0, dt * A)[:, None, None], addv=ADD)
+        if len(ka) == 0:
+            return
+        cols_w = _stack(self.w_s[ka], self.w_m[F]).astype(IT)
+        prow = self.pi_index[ka][:, None]
+        C.setValuesRCV(prow, cols_w, geo["flux_w"][act][:, None, :], addv=ADD)
+        C.setValuesRCV(prow, cols_u, geo["flux_x"][act][:, None, :], addv=ADD)
+        # slave stretch: s_j = (sum over its facets of their share of area_j) / A_j
+        row_of = np.full(len(s.X), -1)
+        row_of[ka] = np.arange(len(ka))
+        e_idx, l_idx = np.nonzero(row_of[s.facets] >= 0)
+        r = row_of[s.facets[e_idx, l_idx]]
+        j = ka[r]
+        coef = -dt * A[act][r] * geo["q_s"][act][r] / geo["stretch"][j] / s.area[j]
+        cols = _per_facet(self.u_s, s.facets[e_idx])
+        C.setValuesRCV(self.pi_index[j][:, None], cols, (coef[:, None] * geo["darea"][e_idx, l_idx])[:, None, :],
+                       addv=ADD)
 
     # ---------------------------------------------------------------------------------------- outputs
     def report(self, z_full):
         geo = self._geometry(z_full)
         s = self.slave
+        d = self.gdim
         proj = geo["proj"]
         lam, pi = geo["lam"], geo["pi"]
         lam_max = float(np.abs(lam).max()) if len(lam) else 0.0
         loaded = lam > 1e-10 * lam_max
         width = float(np.sum(s.area[loaded]))
-        force = np.zeros(2)
-        fluid = np.zeros(2)
-        for a, b in s.facets:
-            nda = ROT @ (geo["xs"][b] - geo["xs"][a])
-            force += -(MASS @ lam[[a, b]]).sum() * nda       # on the slave body
-            fluid += -(MASS @ pi[[a, b]]).sum() * nda
+        every = np.arange(len(s.facets))
+        force = -self._work(s, geo["xs"], lam, every)[0].reshape(-1, d).sum(axis=0)     # on the slave body
+        fluid = -self._work(s, geo["xs"], pi, every)[0].reshape(-1, d).sum(axis=0)
         fls = float(np.dot(fluid, force) / np.dot(force, force)) if np.dot(force, force) > 0 else 0.0
-        WN = np.einsum("ji,ji->j", geo["Ws"], s.N)
-        prof = np.column_stack([s.X, geo["xs"], lam, pi, proj.gap, WN, self.active.astype(float)])
-        # active flags are known by owners only
+        WN = np.einsum("ji,ji->j", geo["Ws"], s.N) if self.fluid else np.zeros(len(s.X))
         act = self.comm.allreduce(np.where(s.owner_here, self.active, False).astype(int))
-        prof[:, 8] = act
+        prof = np.column_stack([s.X, geo["xs"], lam, pi, proj.gap, WN, act.astype(float)])
         return {"force": force, "contact_width": width, "fluid_load_support": fls,
-                "n_active": int(act.sum()), "profile": prof[np.argsort(prof[:, 0])],
-                "obstacle_d": np.zeros(2), "active_set_changes": self.changes_in_step,
+                "n_active": int(act.sum()), "profile": prof[np.lexsort(prof[:, :d].T[::-1])],
+                "obstacle_d": np.zeros(d), "active_set_changes": self.changes_in_step,
                 "frozen_steps": getattr(self, "frozen_steps", 0)}
 
 
-def _beyond_end(proj, i, target, x_target, x_points):
-    """Whether point i, projected on the target surface at a vertex, lies beyond an end of that surface
-    (its unclamped local coordinate on the picked end facet is outside [-1, 1])."""
-    if proj.facet[i] < 0:
-        return True
-    if proj.region[i] != cg.REGION_VERTEX:
-        return False
-    a, b = target.facets[proj.facet[i]]
-    end = a if proj.xi[i, 0] < 0 else b
-    if not target.ends[end]:
-        return False
-    t = x_target[b] - x_target[a]
-    xi_raw = 2.0 * np.dot(x_points[i] - x_target[a], t) / np.dot(t, t) - 1.0
-    return abs(xi_raw) > 1.0 + 1e-9
+def _per_facet(nodal, F):
+    """(nf, nn * bs) rows of a per-node (n, bs) array at the facets' nodes F (nf, nn)."""
+    return nodal[F].reshape(len(F), F.shape[1] * nodal.shape[1])
 
 
-def _segment_stiffness(lk):
-    """d r / d [x_a, x_b] (4 x 4) of the segment forces r_k = lk_k ROT (x_b - x_a)."""
-    K = np.zeros((4, 4))
-    for k in range(2):
-        K[2 * k:2 * k + 2, 0:2] = -lk[k] * ROT
-        K[2 * k:2 * k + 2, 2:4] = lk[k] * ROT
-    return K
-
-
-# contact_geometry.pair_linearization returns (g, n, xi, x_m, region, dg, d2g, dxi, dn)
-def _dg(lin):
-    return np.asarray(lin[5])
-
-
-def _d2g(lin):
-    return np.asarray(lin[6])
-
-
-def _dxi(lin):
-    return np.asarray(lin[7])[0]
+def _stack(first, rest):
+    """(nj, (1 + nn) bs): a slave node's entries (nj, bs) then its facet's (nj, nn, bs)."""
+    return np.concatenate([first[:, None, :], rest], axis=1).reshape(len(first), (1 + rest.shape[1]) * first.shape[1])

@@ -1,0 +1,460 @@
+"""numba kernels of the deformable contact pair (contact_pair.py): facet integrals of the contact virtual work,
+tributary areas, master-node values taken from the slave surface, constraint rows at the slave nodes and the
+node-to-segment terms, each with its exact derivatives. 2D (2-node segments) and 3D (3-node triangles, 4-node
+bilinear quads in cyclic order), the conventions of contact_geometry.
+
+Lengths in mm, multipliers in MPa, fluxes in mm/s, dt in s. Local facet unknowns are node-major:
+index k * gdim + i is component i of local node k. Pair unknowns X = [x_s, x_1, ..., x_nn] (slave point, then
+the facet's nodes), m = gdim (nn + 1), as in contact_geometry.
+
+Area vector of a facet at local coordinates xi: a = ROT dx/dxi (2D, ROT = [[0, 1], [-1, 0]], so that a points
+out of the body for the module's node order) or a = dx/dxi_1 x dx/dxi_2 (3D): n da = a dxi. The facet integrals
+    r[k, i]        = sum_q w_q v_h N_k a_i          (v_h = sum_l N_l v_l: lambda or pi at the nodes)
+    coef[k, i, l]  = sum_q w_q N_k N_l a_i           (= d r / d v_l)
+are exact with the rules of `facet_rule` (v_h N_k a is of degree 2 on segments/triangles, 3 per direction
+on quads).
+"""
+
+import numba
+import numpy as np
+
+from cartilage_contact import contact_geometry as cg
+
+
+def facet_rule(kind):
+    """Quadrature points (nq, tdim) and weights (nq,) on the reference facet of contact_geometry `kind`."""
+    if kind == cg.KIND_SEGMENT:
+        x, w = np.polynomial.legendre.leggauss(2)
+        return x[:, None].copy(), w
+    if kind == cg.KIND_QUAD:
+        x, w = np.polynomial.legendre.leggauss(2)
+        pts = np.array([[a, b] for b in x for a in x])
+        return pts, np.array([wa * wb for wb in w for wa in w])
+    if kind == cg.KIND_TRIANGLE:         # degree 2, interior points
+        return np.array([[1 / 6, 1 / 6], [2 / 3, 1 / 6], [1 / 6, 2 / 3]]), np.full(3, 1 / 6)
+    raise ValueError(f"unknown facet kind {kind}")
+
+
+def shape_tables(kind, points):
+    """N (nq, nn), dN (nq, nn, tdim), d2N (nq, nn, tdim, tdim) at the quadrature points."""
+    nn = {cg.KIND_SEGMENT: 2, cg.KIND_TRIANGLE: 3, cg.KIND_QUAD: 4}[kind]
+    td = points.shape[1]
+    N = np.zeros((len(points), nn))
+    dN = np.zeros((len(points), nn, td))
+    d2N = np.zeros((len(points), nn, td, td))
+    for q, xi in enumerate(points):
+        cg.shape_functions(kind, np.ascontiguousarray(xi), N[q], dN[q], d2N[q])
+    return N, dN, d2N
+
+
+# ------------------------------------------------------------------------------------------------ helpers
+
+@numba.njit(cache=True)
+def _tangents(xe, dN, t):
+    """t[alpha, c] = sum_m dN[m, alpha] xe[m, c]."""
+    nn, d = xe.shape
+    for al in range(d - 1):
+        for c in range(d):
+            s = 0.0
+            for m in range(nn):
+                s += dN[m, al] * xe[m, c]
+            t[al, c] = s
+
+
+@numba.njit(cache=True)
+def _area_vector(t, a):
+    """a = ROT t_1 (2D) or t_1 x t_2 (3D); returns |a|."""
+    if a.shape[0] == 2:
+        a[0] = t[0, 1]
+        a[1] = -t[0, 0]
+    else:
+        a[0] = t[0, 1] * t[1, 2] - t[0, 2] * t[1, 1]
+        a[1] = t[0, 2] * t[1, 0] - t[0, 0] * t[1, 2]
+        a[2] = t[0, 0] * t[1, 1] - t[0, 1] * t[1, 0]
+    s = 0.0
+    for i in range(a.shape[0]):
+        s += a[i] * a[i]
+    return np.sqrt(s)
+
+
+@numba.njit(cache=True)
+def _area_vector_derivative(t, dN, da):
+    """da[i, m, c] = d a_i / d x_{m, c} of the facet's area vector (t its tangents, dN (nn, tdim))."""
+    nn = dN.shape[0]
+    d = t.shape[1]
+    for m in range(nn):
+        if d == 2:
+            # a = (t_y, -t_x), t = sum dN_m x_m
+            da[0, m, 0] = 0.0
+            da[0, m, 1] = dN[m, 0]
+            da[1, m, 0] = -dN[m, 0]
+            da[1, m, 1] = 0.0
+        else:
+            g1 = dN[m, 0]
+            g2 = dN[m, 1]
+            for c in range(3):
+                # d(t1 x t2) = g1 e_c x t2 + g2 t1 x e_c
+                for i in range(3):
+                    da[i, m, c] = 0.0
+                c1 = (c + 1) % 3
+                c2 = (c + 2) % 3
+                # (e_c x v)_{c1} = -v_{c2}, (e_c x v)_{c2} = v_{c1}; t1 x e_c = -(e_c x t1)
+                da[c1, m, c] = -g1 * t[1, c2] + g2 * t[0, c2]
+                da[c2, m, c] = g1 * t[1, c1] - g2 * t[0, c1]
+
+
+@numba.njit(cache=True)
+def _area_vector_xi(xe, t, d2N, dadxi):
+    """dadxi[alpha, i] = d a_i / d xi_alpha (nonzero on quads only: t_1,2 = x_,12)."""
+    nn, d = xe.shape
+    for al in range(d - 1):
+        for i in range(d):
+            dadxi[al, i] = 0.0
+    if d == 2:
+        return
+    x12 = np.zeros(3)
+    for c in range(3):
+        for m in range(nn):
+            x12[c] += d2N[m, 0, 1] * xe[m, c]
+    # d a / d xi_1 = t1 x x12 (t1 does not vary along xi_1), d a / d xi_2 = x12 x t2
+    dadxi[0, 0] = t[0, 1] * x12[2] - t[0, 2] * x12[1]
+    dadxi[0, 1] = t[0, 2] * x12[0] - t[0, 0] * x12[2]
+    dadxi[0, 2] = t[0, 0] * x12[1] - t[0, 1] * x12[0]
+    dadxi[1, 0] = x12[1] * t[1, 2] - x12[2] * t[1, 1]
+    dadxi[1, 1] = x12[2] * t[1, 0] - x12[0] * t[1, 2]
+    dadxi[1, 2] = x12[0] * t[1, 1] - x12[1] * t[1, 0]
+
+
+# ------------------------------------------------------------------------------------------ facet integrals
+
+@numba.njit(cache=True)
+def surface_work(x, facets, which, v, Nq, dNq, wq, r, coef, dr_dx):
+    """Contact virtual work of a nodal normal traction v on the facets `which` (current configuration x).
+
+    x (n, d) mm; facets (nf, nn); which (nw,) facet indices; v (n,) MPa; Nq (nq, nn), dNq (nq, nn, td), wq (nq,).
+    Out (overwritten), per listed facet: r (nw, nn*d) = int v_h N_k a_i; coef (nw, nn*d, nn) = d r / d v_l;
+    dr_dx (nw, nn*d, nn*d) = d r / d x (the area vector's dependence on the facet nodes).
+    """
+    n, d = x.shape
+    nn = facets.shape[1]
+    nq = wq.shape[0]
+    xe = np.empty((nn, d))
+    t = np.empty((d - 1, d))
+    a = np.empty(d)
+    da = np.empty((d, nn, d))
+    for w in range(which.shape[0]):
+        e = which[w]
+        for k in range(nn):
+            for c in range(d):
+                xe[k, c] = x[facets[e, k], c]
+        for p in range(nn * d):
+            r[w, p] = 0.0
+            for l in range(nn):
+                coef[w, p, l] = 0.0
+            for p2 in range(nn * d):
+                dr_dx[w, p, p2] = 0.0
+        for q in range(nq):
+            _tangents(xe, dNq[q], t)
+            _area_vector(t, a)
+            _area_vector_derivative(t, dNq[q], da)
+            vh = 0.0
+            for l in range(nn):
+                vh += Nq[q, l] * v[facets[e, l]]
+            for k in range(nn):
+                wk = wq[q] * Nq[q, k]
+                for i in range(d):
+                    r[w, k * d + i] += wk * vh * a[i]
+                    for l in range(nn):
+                        coef[w, k * d + i, l] += wk * Nq[q, l] * a[i]
+                    for m in range(nn):
+                        for c in range(d):
+                            dr_dx[w, k * d + i, m * d + c] += wk * vh * da[i, m, c]
+
+
+@numba.njit(cache=True)
+def tributary_areas(x, facets, Nq, dNq, wq, area, darea):
+    """Nodal tributary areas area_j = sum_e int N_j |a| (mm^2; mm in 2D) at the configuration x, and per facet
+    darea (nf, nn, nn*d) = d (facet e's share of area_{node k}) / d x_e."""
+    n, d = x.shape
+    nf, nn = facets.shape
+    nq = wq.shape[0]
+    xe = np.empty((nn, d))
+    t = np.empty((d - 1, d))
+    a = np.empty(d)
+    da = np.empty((d, nn, d))
+    for j in range(n):
+        area[j] = 0.0
+    for e in range(nf):
+        for k in range(nn):
+            for c in range(d):
+                xe[k, c] = x[facets[e, k], c]
+            for p in range(nn * d):
+                darea[e, k, p] = 0.0
+        for q in range(nq):
+            _tangents(xe, dNq[q], t)
+            na = _area_vector(t, a)
+            _area_vector_derivative(t, dNq[q], da)
+            for k in range(nn):
+                wk = wq[q] * Nq[q, k]
+                area[facets[e, k]] += wk * na
+                for m in range(nn):
+                    for c in range(d):
+                        s = 0.0
+                        for i in range(d):
+                            s += a[i] * da[i, m, c]
+                        darea[e, k, m * d + c] += wk * s / na
+
+
+# --------------------------------------------------------------------------------- master-node values
+
+@numba.njit(cache=True)
+def master_values(xm, xs, sfacets, facet_of, on, lam, pi, out_lam, out_pi, shape, dlam, dpi, cols_facet):
+    """Values of the slave multipliers at the master nodes' projections eta_i onto the slave surface.
+
+    xm (nm, d) master nodes, xs (ns, d) slave nodes (mm); sfacets (nfs, nn) slave facets; facet_of (nm,) the
+    slave facet of each master node's projection; on (nm,) bool: the projection lies on the slave surface.
+    Out: out_lam/out_pi (nm,) MPa; shape (nm, nn) = N_l(eta_i); dlam/dpi (nm, m) = d value / d [x_i, x_f nodes]
+    (through eta_i, m = d (nn + 1)); cols_facet (nm,) = facet_of where on, else -1. Off-surface nodes get 0.
+    """
+    nm, d = xm.shape
+    nn = sfacets.shape[1]
+    kind = cg.facet_kind(d, nn)
+    m = d * (nn + 1)
+    xi = np.empty(d - 1)
+    xmp = np.empty(d)
+    nrm = np.empty(d)
+    dg = np.empty(m)
+    d2g = np.empty((m, m))
+    dxi = np.empty((d - 1, m))
+    dn = np.empty((d, m))
+    N = np.empty(nn)
+    dN = np.empty((nn, d - 1))
+    d2N = np.empty((nn, d - 1, d - 1))
+    xe = np.empty((nn, d))
+    for i in range(nm):
+        out_lam[i] = 0.0
+        out_pi[i] = 0.0
+        cols_facet[i] = -1
+        for l in range(nn):
+            shape[i, l] = 0.0
+        for p in range(m):
+            dlam[i, p] = 0.0
+            dpi[i, p] = 0.0
+        f = facet_of[i]
+        if f < 0 or not on[i]:
+            continue
+        for k in range(nn):
+            for c in range(d):
+                xe[k, c] = xs[sfacets[f, k], c]
+        cg.pair_linearization_into(xm[i], xe, xi, xmp, nrm, dg, d2g, dxi, dn)
+        cg.shape_functions(kind, xi, N, dN, d2N)
+        cols_facet[i] = f
+        for l in range(nn):
+            shape[i, l] = N[l]
+            out_lam[i] += N[l] * lam[sfacets[f, l]]
+            out_pi[i] += N[l] * pi[sfacets[f, l]]
+        for al in range(d - 1):
+            gl = 0.0
+            gp = 0.0
+            for l in range(nn):
+                gl += dN[l, al] * lam[sfacets[f, l]]
+                gp += dN[l, al] * pi[sfacets[f, l]]
+            for p in range(m):
+                dlam[i, p] += gl * dxi[al, p]
+                dpi[i, p] += gp * dxi[al, p]
+
+
+# ------------------------------------------------------------------------------- slave-node constraints
+
+@numba.njit(cache=True)
+def constraint_rows(xs, xm, Ws, Wm, mX, mfacets, nodes, pfacet, active, fluid, lam, pi, A, Nn, stretch,
+                    c_n, dt, res_lam, res_pi, gap_row, flux_w, flux_x, q_s):
+    """Residuals and derivatives of the constraints at the slave nodes `nodes` (each rank: its owned ones).
+
+    Active node j (pfacet[j] >= 0): A_j g_j = 0 and (fluid) dt A_j (q_s + q_m) = 0 with
+        q_s = W_j . N_j / s_j,    q_m = W_m(xi) . A_f(xi) / |a_f(xi)|
+    (normal fluxes per current area, out of each body; N_j the slave node's reference normal, s_j its area
+    stretch, A_f / a_f the master facet's reference / current area vectors at xi). Inactive: A_j lambda_j / c_n
+    and dt A_j pi_j. Out per listed node: res_lam, res_pi; gap_row (nj, m) = d(A g)/dX; flux_w (nj, m) =
+    d/d[W_j, W_f nodes]; flux_x (nj, m) = d/dX of the flux row at fixed slave stretch (xi motion, master
+    stretch); q_s (nj,) for the slave-stretch term (added by the caller). X = [x_j, x_f nodes].
+    """
+    d = xs.shape[1]
+    nn = mfacets.shape[1]
+    kind = cg.facet_kind(d, nn)
+    m = d * (nn + 1)
+    xi = np.empty(d - 1)
+    xmp = np.empty(d)
+    nrm = np.empty(d)
+    dg = np.empty(m)
+    d2g = np.empty((m, m))
+    dxi = np.empty((d - 1, m))
+    dn = np.empty((d, m))
+    N = np.empty(nn)
+    dN = np.empty((nn, d - 1))
+    d2N = np.empty((nn, d - 1, d - 1))
+    xe = np.empty((nn, d))
+    Xe = np.empty((nn, d))
+    t = np.empty((d - 1, d))
+    T = np.empty((d - 1, d))
+    a = np.empty(d)
+    Aref = np.empty(d)
+    da = np.empty((d, nn, d))
+    dadxi = np.empty((d - 1, d))
+    dAdxi = np.empty((d - 1, d))
+    Wxi = np.empty(d)
+    for r in range(nodes.shape[0]):
+        j = nodes[r]
+        q_s[r] = 0.0
+        for p in range(m):
+            gap_row[r, p] = 0.0
+            flux_w[r, p] = 0.0
+            flux_x[r, p] = 0.0
+        f = pfacet[j]
+        if not active[j]:
+            res_lam[r] = A[j] * lam[j] / c_n
+            res_pi[r] = dt * A[j] * pi[j]
+            continue
+        for k in range(nn):
+            for c in range(d):
+                xe[k, c] = xm[mfacets[f, k], c]
+                Xe[k, c] = mX[mfacets[f, k], c]
+        g, region = cg.pair_linearization_into(xs[j], xe, xi, xmp, nrm, dg, d2g, dxi, dn)
+        res_lam[r] = A[j] * g
+        for p in range(m):
+            gap_row[r, p] = A[j] * dg[p]
+        if not fluid:
+            res_pi[r] = dt * A[j] * pi[j]
+            continue
+        cg.shape_functions(kind, xi, N, dN, d2N)
+        _tangents(xe, dN, t)
+        na = _area_vector(t, a)
+        _area_vector_derivative(t, dN, da)
+        _area_vector_xi(xe, t, d2N, dadxi)
+        _tangents(Xe, dN, T)
+        _area_vector(T, Aref)
+        _area_vector_xi(Xe, T, d2N, dAdxi)
+        for c in range(d):
+            Wxi[c] = 0.0
+            for l in range(nn):
+                Wxi[c] += N[l] * Wm[mfacets[f, l], c]
+        WA = 0.0
+        for c in range(d):
+            WA += Wxi[c] * Aref[c]
+        qm = WA / na
+        qs = 0.0
+        for c in range(d):
+            qs += Ws[j, c] * Nn[j, c]
+        qs /= stretch[j]
+        q_s[r] = qs
+        res_pi[r] = dt * A[j] * (qs + qm)
+        s = dt * A[j]
+        for c in range(d):
+            flux_w[r, c] = s * Nn[j, c] / stretch[j]
+            for l in range(nn):
+                flux_w[r, (l + 1) * d + c] = s * N[l] * Aref[c] / na
+        # master stretch at fixed xi: d(1/|a|) = -(a . da) / |a|^3
+        for l in range(nn):
+            for c in range(d):
+                ada = 0.0
+                for i in range(d):
+                    ada += a[i] * da[i, l, c]
+                flux_x[r, (l + 1) * d + c] += -s * qm * ada / (na * na)
+        # motion of xi: d q_m / d xi_alpha
+        for al in range(d - 1):
+            dq = 0.0
+            for c in range(d):
+                dWc = 0.0
+                for l in range(nn):
+                    dWc += dN[l, al] * Wm[mfacets[f, l], c]
+                dq += dWc * Aref[c] + Wxi[c] * dAdxi[al, c]
+            ada = 0.0
+            for i in range(d):
+                ada += a[i] * dadxi[al, i]
+            dq = dq / na - qm * ada / (na * na)
+            for p in range(m):
+                flux_x[r, p] += s * dq * dxi[al, p]
+
+
+# --------------------------------------------------------------------------------------- node-to-segment
+
+@numba.njit(cache=True)
+def nts_terms(xs, xm, mX, mfacets, nodes, pfacet, lam, pi, A, Nn, dt, ru, dru_dx, dru_dlam, rw, drw_dpi, drw_dx):
+    """One-pass node-to-segment terms of the slave nodes `nodes` against their master facets.
+
+    R_u[X] = -lambda_j A_j dg/dX (concentrated force at the slave node and its reaction on the facet);
+    R_W = dt pi_j A_j [N_j at the slave node; N_l(xi) N_f(xi) at the facet nodes] (N_f: the facet's reference
+    unit normal at xi). Out per listed node (rows X = [x_j, x_f nodes], W likewise): ru, rw (nj, m);
+    dru_dx, drw_dx (nj, m, m); dru_dlam, drw_dpi (nj, m). Nodes without a master facet get zeros.
+    """
+    d = xs.shape[1]
+    nn = mfacets.shape[1]
+    kind = cg.facet_kind(d, nn)
+    m = d * (nn + 1)
+    xi = np.empty(d - 1)
+    xmp = np.empty(d)
+    nrm = np.empty(d)
+    dg = np.empty(m)
+    d2g = np.empty((m, m))
+    dxi = np.empty((d - 1, m))
+    dn = np.empty((d, m))
+    N = np.empty(nn)
+    dN = np.empty((nn, d - 1))
+    d2N = np.empty((nn, d - 1, d - 1))
+    xe = np.empty((nn, d))
+    Xe = np.empty((nn, d))
+    T = np.empty((d - 1, d))
+    Aref = np.empty(d)
+    dAdxi = np.empty((d - 1, d))
+    Nf = np.empty(d)
+    dNf = np.empty((d - 1, d))
+    for r in range(nodes.shape[0]):
+        j = nodes[r]
+        for p in range(m):
+            ru[r, p] = 0.0
+            rw[r, p] = 0.0
+            dru_dlam[r, p] = 0.0
+            drw_dpi[r, p] = 0.0
+            for p2 in range(m):
+                dru_dx[r, p, p2] = 0.0
+                drw_dx[r, p, p2] = 0.0
+        f = pfacet[j]
+        if f < 0:
+            continue
+        for k in range(nn):
+            for c in range(d):
+                xe[k, c] = xm[mfacets[f, k], c]
+                Xe[k, c] = mX[mfacets[f, k], c]
+        cg.pair_linearization_into(xs[j], xe, xi, xmp, nrm, dg, d2g, dxi, dn)
+        cg.shape_functions(kind, xi, N, dN, d2N)
+        for p in range(m):
+            ru[r, p] = -lam[j] * A[j] * dg[p]
+            dru_dlam[r, p] = -A[j] * dg[p]
+            for p2 in range(m):
+                dru_dx[r, p, p2] = -lam[j] * A[j] * d2g[p, p2]
+        # reference facet normal at xi and its xi-derivative: N_f = A / |A|, dN_f = (I - N_f N_f^T) dA / |A|
+        _tangents(Xe, dN, T)
+        nA = _area_vector(T, Aref)
+        _area_vector_xi(Xe, T, d2N, dAdxi)
+        for c in range(d):
+            Nf[c] = Aref[c] / nA
+        for al in range(d - 1):
+            proj = 0.0
+            for c in range(d):
+                proj += Nf[c] * dAdxi[al, c]
+            for c in range(d):
+                dNf[al, c] = (dAdxi[al, c] - proj * Nf[c]) / nA
+        s = dt * A[j]
+        for c in range(d):
+            drw_dpi[r, c] = s * Nn[j, c]
+            for l in range(nn):
+                drw_dpi[r, (l + 1) * d + c] = s * N[l] * Nf[c]
+        for p in range(m):
+            rw[r, p] = pi[j] * drw_dpi[r, p]
+        for l in range(nn):
+            for c in range(d):
+                row = (l + 1) * d + c
+                for al in range(d - 1):
+                    g_al = dN[l, al] * Nf[c] + N[l] * dNf[al, c]
+                    for p2 in range(m):
+                        drw_dx[r, row, p2] += s * pi[j] * g_al * dxi[al, p2]
