@@ -25,6 +25,7 @@ from cartilage_contact import scene as scenes
 OVERLAP_TOL = 1e-6    # mm: a rigid obstacle may start at most this far inside the slave surface
 
 _SIDES = ("bottom", "right", "top", "left")
+_SIDES_3D = ("bottom", "top", "x0", "x1", "y0", "y1")
 
 # generator -> function(mesh table) -> (cell regions, facet groups) of the mesh geometry.py makes
 GENERATED_GROUPS = {
@@ -32,6 +33,10 @@ GENERATED_GROUPS = {
                         | ({"top_load", "top_free"} if "load_width" in m else set())),
     "slab": lambda m: ({"cartilage"}, {"bottom", "top", "x0", "x1", "y0", "y1"}),
     "two_layers": lambda m: ({"lower", "upper"}, {f"{b}_{s}" for b in ("lower", "upper") for s in _SIDES}),
+    "two_slabs": lambda m: ({"lower", "upper"}, {f"{b}_{s}" for b in ("lower", "upper") for s in _SIDES_3D}),
+    "joint_3d": lambda m: ({"lower", "upper_cartilage", "upper_bone"},
+                           {f"lower_{s}" for s in _SIDES_3D} | {"upper_surface", "upper_sides", "upper_bone_sides",
+                                                                "upper_top"}),
     "joint_2d": lambda m: ({"lower", "upper_cartilage", "upper_bone"},
                            {f"lower_{s}" for s in _SIDES} | {"upper_surface", "upper_sides", "upper_bone_sides",
                                                              "upper_top"}),

@@ -134,30 +134,124 @@ def slab(comm=MPI.COMM_WORLD, size=(1.0, 1.0, 1.0), cells=(2, 2, 8), cell_type="
         raise ValueError(f"a 3D slab has cell_type 'hexahedron' or 'tetrahedron' (got {cell_type!r})")
     if comm.rank == 0:
         _start_gmsh("slab")
-        g = gmsh.model.geo
-        x0, y0, z0 = origin
-        lx, ly, lz = size
-        p = [g.addPoint(x0, y0, z0), g.addPoint(x0 + lx, y0, z0),
-             g.addPoint(x0 + lx, y0 + ly, z0), g.addPoint(x0, y0 + ly, z0)]
-        lines = [g.addLine(p[i], p[(i + 1) % 4]) for i in range(4)]
-        base = g.addPlaneSurface([g.addCurveLoop(lines)])
-        for ln, n in zip(lines, (cells[0], cells[1], cells[0], cells[1])):
-            g.mesh.setTransfiniteCurve(ln, int(n) + 1)
-        g.mesh.setTransfiniteSurface(base)
-        if cell_type == "hexahedron":
-            g.mesh.setRecombine(2, base)
-        ext = g.extrude([(2, base)], 0, 0, lz, numElements=[int(cells[2])],
-                        recombine=cell_type == "hexahedron")
-        g.synchronize()
-        # extrude returns [top, volume, side(line0), side(line1), side(line2), side(line3)]
-        top, vol = ext[0][1], ext[1][1]
-        sides = [e[1] for e in ext[2:6]]
-        groups = (("bottom", [base]), ("top", [top]), ("y0", [sides[0]]), ("x1", [sides[1]]),
-                  ("y1", [sides[2]]), ("x0", [sides[3]]))
-        for tag, (name, ents) in enumerate(groups, start=1):
-            gmsh.model.addPhysicalGroup(2, ents, tag, name=name)
+        vol, faces = _box(gmsh.model.geo, origin, size, cells, cell_type == "hexahedron")
+        gmsh.model.geo.synchronize()
+        for tag, (name, ent) in enumerate(faces.items(), start=1):
+            gmsh.model.addPhysicalGroup(2, [ent], tag, name=name)
         gmsh.model.addPhysicalGroup(3, [vol], 1, name=region)
         gmsh.model.mesh.generate(3)
+    return _to_dolfinx(comm, 3)
+
+
+def _box(g, origin, size, cells, hexes, layers=None):
+    """A structured box in the gmsh geo kernel: the base rectangle extruded in z. Returns (volume tag(s),
+    {"bottom", "top", "y0", "x1", "y1", "x0": surface tag}). layers = ((nz, height), ...) extrudes several
+    volumes on top of each other (conforming), returning their tags in a list; faces then lists per layer."""
+    x0, y0, z0 = origin
+    lx, ly, lz = size
+    p = [g.addPoint(x0, y0, z0), g.addPoint(x0 + lx, y0, z0), g.addPoint(x0 + lx, y0 + ly, z0), g.addPoint(x0, y0 + ly, z0)]
+    lines = [g.addLine(p[i], p[(i + 1) % 4]) for i in range(4)]
+    base = g.addPlaneSurface([g.addCurveLoop(lines)])
+    for ln, n in zip(lines, (cells[0], cells[1], cells[0], cells[1])):
+        g.mesh.setTransfiniteCurve(ln, int(n) + 1)
+    g.mesh.setTransfiniteSurface(base)
+    if hexes:
+        g.mesh.setRecombine(2, base)
+    stack = layers or ((cells[2], lz),)
+    vols, faces, bottom = [], [], base
+    for nz, h in stack:
+        # extrude returns [top, volume, side(line0), side(line1), side(line2), side(line3)]
+        ext = g.extrude([(2, bottom)], 0, 0, h, numElements=[int(nz)], recombine=hexes)
+        sides = [e[1] for e in ext[2:6]]
+        faces.append({"bottom": bottom, "top": ext[0][1], "y0": sides[0], "x1": sides[1], "y1": sides[2],
+                      "x0": sides[3]})
+        vols.append(ext[1][1])
+        bottom = ext[0][1]
+    return (vols, faces) if layers else (vols[0], faces[0])
+
+
+def _shift_nodes(volumes, dz, field=None):
+    """Move the mesh nodes of the volumes (tag or list of tags) by dz (mm), or to field(x, y, z) -> z."""
+    moved = {}
+    for v in np.atleast_1d(volumes):      # volumes share their interface nodes: move each node once
+        tags, coords, _ = gmsh.model.mesh.getNodes(3, int(v), includeBoundary=True)
+        moved.update(zip((int(t) for t in tags), coords.reshape(-1, 3)))
+    for t, (x, y, z) in moved.items():
+        gmsh.model.mesh.setNode(t, [x, y, field(x, y, z) if field else z + dz], [])
+
+
+def two_slabs(comm=MPI.COMM_WORLD, lower=((1.0, 1.0, 0.5), (4, 4, 2)), upper=((1.0, 1.0, 0.5), (5, 5, 2)),
+              upper_origin=(0.0, 0.0), gap=0.0, cell_type="hexahedron"):
+    """Two stacked 3D boxes whose meshes do not match at the interface: lower = ((lx, ly, lz), (nx, ny, nz)) at
+    the origin, upper likewise with its corner at (upper_origin, lz + gap). Lengths in mm.
+
+    Regions "lower", "upper"; boundaries "{lower,upper}_{bottom,top,x0,x1,y0,y1}".
+    """
+    for name, (size, cells) in (("lower", lower), ("upper", upper)):
+        _check_positive(**{f"{name} size {i}": v for i, v in enumerate(size)},
+                        **{f"{name} cells {i}": v for i, v in enumerate(cells)})
+    if comm.rank == 0:
+        _start_gmsh("two_slabs")
+        g = gmsh.model.geo
+        hexes = cell_type == "hexahedron"
+        lo = _box(g, (0.0, 0.0, 0.0), lower[0], lower[1], hexes)
+        # the upper box is built `lift` higher and moved down after meshing: touching faces built in place
+        # would be merged into one surface by the geo kernel's coherence
+        lift = 1.0 + lower[0][2]
+        up = _box(g, (upper_origin[0], upper_origin[1], lower[0][2] + gap + lift), upper[0], upper[1], hexes)
+        g.synchronize()
+        tag = 1
+        for body, (vol, faces) in (("lower", lo), ("upper", up)):
+            for side, ent in faces.items():
+                gmsh.model.addPhysicalGroup(2, [ent], tag, name=f"{body}_{side}")
+                tag += 1
+        gmsh.model.addPhysicalGroup(3, [lo[0]], 1, name="lower")
+        gmsh.model.addPhysicalGroup(3, [up[0]], 2, name="upper")
+        gmsh.model.mesh.generate(3)
+        _shift_nodes(up[0], -lift)
+    return _to_dolfinx(comm, 3)
+
+
+def joint_3d(comm=MPI.COMM_WORLD, lower=((16.0, 16.0, 1.0), (32, 32, 4)), radius=30.0, thickness=1.0,
+             half_span=4.0, bone=2.0, upper_cells=(16, 4, 2), centre=(8.0, 8.0), gap=0.0, cell_type="hexahedron"):
+    """A 3D joint (lengths in mm): a flat cartilage plateau lower = ((lx, ly, thickness), (nx, ny, nz)) on bone,
+    and above it a convex condyle: a cartilage layer `thickness` thick whose lower surface is the spherical cap
+    z = z_low + radius - sqrt(radius^2 - r^2) over the square footprint centre +- half_span, under a bone block
+    `bone` thick (each vertical line of nodes of the upper body is shifted by the cap height, so the layer
+    keeps its thickness). upper_cells = (cells per side of the footprint, through the cartilage, through the
+    bone). The meshes do not match; the lowest point of the cap starts `gap` above the plateau.
+
+    Regions "lower", "upper_cartilage", "upper_bone". Boundaries "lower_bottom", "lower_top", "lower_x0",
+    "lower_x1", "lower_y0", "lower_y1", "upper_surface" (the convex contact surface), "upper_sides" (the
+    cartilage layer's sides), "upper_bone_sides", "upper_top" (the bone's flat top, before the cap shift).
+    """
+    _check_positive(radius=radius, thickness=thickness, half_span=half_span, bone=bone)
+    if half_span * np.sqrt(2.0) >= radius:
+        raise ValueError("the footprint's corners (half_span x sqrt 2) must lie within the radius")
+    if comm.rank == 0:
+        _start_gmsh("joint_3d")
+        g = gmsh.model.geo
+        hexes = cell_type == "hexahedron"
+        lo = _box(g, (0.0, 0.0, 0.0), lower[0], lower[1], hexes)
+        z_low = lower[0][2] + gap
+        n_side, n_cart, n_bone = (int(n) for n in upper_cells)
+        up_vols, up_faces = _box(g, (centre[0] - half_span, centre[1] - half_span, z_low),
+                                 (2 * half_span, 2 * half_span, thickness + bone), (n_side, n_side, n_cart), hexes,
+                                 layers=((n_cart, thickness), (n_bone, bone)))
+        g.synchronize()
+        cart, bone_f = up_faces
+        groups = [("lower_" + k, [v]) for k, v in lo[1].items()] + [
+            ("upper_surface", [cart["bottom"]]), ("upper_sides", [cart[k] for k in ("x0", "x1", "y0", "y1")]),
+            ("upper_bone_sides", [bone_f[k] for k in ("x0", "x1", "y0", "y1")]), ("upper_top", [bone_f["top"]])]
+        for tag, (name, ents) in enumerate(groups, start=1):
+            gmsh.model.addPhysicalGroup(2, ents, tag, name=name)
+        for tag, (name, v) in enumerate((("lower", lo[0]), ("upper_cartilage", up_vols[0]),
+                                         ("upper_bone", up_vols[1])), start=1):
+            gmsh.model.addPhysicalGroup(3, [v], tag, name=name)
+        gmsh.model.mesh.generate(3)
+        # shift the upper body's nodes up by the cap height over their (x, y)
+        _shift_nodes(up_vols, 0.0, lambda x, y, z: z + radius - np.sqrt(radius ** 2 - (x - centre[0]) ** 2
+                                                                         - (y - centre[1]) ** 2))
     return _to_dolfinx(comm, 3)
 
 

@@ -32,6 +32,14 @@ def build_mesh(sc, comm=MPI.COMM_WORLD):
                                  radius=m["radius"], thickness=m["upper_thickness"], half_span=m["half_span"],
                                  bone=m["bone_thickness"], upper_cells=(m["upper_nx"], m["upper_ny"], m["bone_ny"]),
                                  x_centre=m["x_centre"], gap=m["gap"], cell_type=m["cell_type"])
+    if m["generator"] == "two_slabs":
+        return geometry.two_slabs(comm, lower=(m["lower_size"], m["lower_cells"]), upper=(m["upper_size"], m["upper_cells"]),
+                                  upper_origin=m["upper_origin"], gap=m["gap"], cell_type=m["cell_type"])
+    if m["generator"] == "joint_3d":
+        return geometry.joint_3d(comm, lower=(m["lower_size"], m["lower_cells"]), radius=m["radius"],
+                                 thickness=m["upper_thickness"], half_span=m["half_span"], bone=m["bone_thickness"],
+                                 upper_cells=m["upper_cells"], centre=m["centre"], gap=m["gap"],
+                                 cell_type=m["cell_type"])
     if m["generator"] == "slab":
         lx, ly = m["size"]
         return geometry.slab(comm, size=(lx, ly, m["thickness"]), cells=tuple(m["cells"]),

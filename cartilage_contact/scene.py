@@ -92,7 +92,7 @@ class Table:
 MECHANICAL_TYPES = ("bone", "fixed", "symmetry", "displacement", "traction", "pressure")
 FLUID_TYPES = ("bone", "symmetry", "impermeable", "fluid_pressure", "drained")
 VALUE_TYPES = ("displacement", "traction", "pressure", "fluid_pressure")
-MESH_DIMENSION = {"layer": 2, "slab": 3, "two_layers": 2, "joint_2d": 2}
+MESH_DIMENSION = {"layer": 2, "slab": 3, "two_layers": 2, "joint_2d": 2, "two_slabs": 3, "joint_3d": 3}
 
 
 # --------------------------------------------------------------------------------------------- rules
@@ -220,6 +220,8 @@ def _rule_contact_scene(scene, path):
 
 _ONLY_LAYER = dict(switch="generator", only=("layer",))
 _PAIRS = ("two_layers", "joint_2d")
+_PAIRS_3D = ("two_slabs", "joint_3d")
+_JOINTS = ("joint_2d", "joint_3d")
 _ONLY_SLAB = dict(switch="generator", only=("slab",))
 
 _VALUE_KEY = Key(
@@ -249,6 +251,12 @@ SCHEMA = Table(doc="the top level of a scene file",
             "joint_2d": "the paper's second example: a flat lower layer on bone and a curved upper body (cartilage "
                         "layer under bone); regions lower, upper_cartilage, upper_bone; facet groups lower_bottom, "
                         "lower_top, lower_left, lower_right, upper_surface, upper_sides, upper_bone_sides, upper_top",
+            "two_slabs": "two stacked 3D boxes with non-matching meshes (contact between them); regions lower, "
+                         "upper; facet groups lower_{bottom,top,x0,x1,y0,y1}, upper_{bottom,top,x0,x1,y0,y1}",
+            "joint_3d": "a 3D joint: a flat plateau layer on bone and a convex condyle (spherical cap cartilage "
+                        "layer under bone); regions lower, upper_cartilage, upper_bone; facet groups lower_bottom, "
+                        "lower_top, lower_x0, lower_x1, lower_y0, lower_y1, upper_surface, upper_sides, "
+                        "upper_bone_sides, upper_top",
             "file": "gmsh .msh file; its physical groups name the cell regions and facet groups"}),
         "width": Key("number", "width of the layer (x)", "mm", default=1.0, check="> 0", **_ONLY_LAYER),
         "thickness": Key("number", "thickness of the layer or slab (y in 2D, z in 3D)", "mm", required=True,
@@ -260,11 +268,13 @@ SCHEMA = Table(doc="the top level of a scene file",
                     **_ONLY_SLAB),
         "cells": Key("integer[3]", "cells [nx, ny, nz] of the slab, nz through the thickness", default=[2, 2, 8],
                      check=">= 1", **_ONLY_SLAB),
-        "cell_type": Key("string", "cell shape", switch="generator", only=("layer", "slab") + _PAIRS,
+        "cell_type": Key("string", "cell shape", switch="generator", only=("layer", "slab") + _PAIRS + _PAIRS_3D,
                          default=Per(layer="quadrilateral", slab="hexahedron", two_layers="quadrilateral",
-                                     joint_2d="quadrilateral"),
+                                     joint_2d="quadrilateral", two_slabs="hexahedron", joint_3d="hexahedron"),
                          allowed=Per(layer=("quadrilateral", "triangle"), slab=("hexahedron", "tetrahedron"),
-                                     two_layers=("quadrilateral", "triangle"), joint_2d=("quadrilateral",))),
+                                     two_layers=("quadrilateral", "triangle"), joint_2d=("quadrilateral",),
+                                     two_slabs=("hexahedron", "tetrahedron"),
+                                     joint_3d=("hexahedron", "tetrahedron"))),
         "grading": Key("number", "ratio of successive cell heights through the layer; > 1 refines toward the top",
                        "dimensionless", default=1.0, check="> 0", **_ONLY_LAYER),
         "load_width": Key("number", "width of the loaded part of the top, from the left edge (a whole number "
@@ -274,21 +284,35 @@ SCHEMA = Table(doc="the top level of a scene file",
            for body in ("lower", "upper")
            for key, kind, what, unit, check, only in (
                ("width", "number", "width (x)", "mm", "> 0", ("two_layers",) if body == "upper" else _PAIRS),
-               ("thickness", "number", "thickness (y)", "mm", "> 0", _PAIRS),
+               ("thickness", "number", "thickness (y; joint_3d: of the condyle's cartilage)", "mm", "> 0",
+                _PAIRS + (("joint_3d",) if body == "upper" else ())),
                ("nx", "integer", "cells across (along the arc for joint_2d)", "", ">= 1", _PAIRS),
                ("ny", "integer", "cells through the thickness", "", ">= 1", _PAIRS))},
+        "lower_size": Key("number[3]", "size [lx, ly, thickness] of the lower box (plateau)", "mm", required=True,
+                          check="> 0", switch="generator", only=_PAIRS_3D),
+        "lower_cells": Key("integer[3]", "cells [nx, ny, nz] of the lower box", required=True, check=">= 1",
+                           switch="generator", only=_PAIRS_3D),
+        "upper_size": Key("number[3]", "size [lx, ly, thickness] of the upper box", "mm", required=True,
+                          check="> 0", switch="generator", only=("two_slabs",)),
+        "upper_cells": Key("integer[3]", "cells of the upper body: [nx, ny, nz] (two_slabs); [per side of the "
+                           "footprint, through the cartilage, through the bone] (joint_3d)", required=True,
+                           check=">= 1", switch="generator", only=_PAIRS_3D),
+        "upper_origin": Key("number[2]", "[x, y] of the upper box's corner", "mm", default=[0.0, 0.0],
+                            switch="generator", only=("two_slabs",)),
+        "centre": Key("number[2]", "[x, y] of the condyle's axis (its lowest point) at t = 0", "mm",
+                      default=[8.0, 8.0], switch="generator", only=("joint_3d",)),
         "upper_x0": Key("number", "x of the upper layer's left edge", "mm", default=0.0, switch="generator",
                         only=("two_layers",)),
-        "gap": Key("number", "initial gap between the layers (joint_2d: below the arc's lowest point)", "mm",
-                   default=0.0, check=">= 0", switch="generator", only=_PAIRS),
+        "gap": Key("number", "initial gap between the layers (joints: below the upper body's lowest point)", "mm",
+                   default=0.0, check=">= 0", switch="generator", only=_PAIRS + _PAIRS_3D),
         "radius": Key("number", "radius of the upper body's convex cartilage surface", "mm", default=30.0,
-                      check="> 0", switch="generator", only=("joint_2d",)),
-        "half_span": Key("number", "half of the upper body's extent in x", "mm", default=6.0, check="> 0",
-                         switch="generator", only=("joint_2d",)),
+                      check="> 0", switch="generator", only=_JOINTS),
+        "half_span": Key("number", "half of the upper body's extent in x (joint_3d: half the side of its square "
+                         "footprint)", "mm", default=6.0, check="> 0", switch="generator", only=_JOINTS),
         "x_centre": Key("number", "x of the upper body's axis (its lowest point) at t = 0", "mm", default=8.0,
                         switch="generator", only=("joint_2d",)),
         "bone_thickness": Key("number", "thickness of the upper body's bone above its cartilage ends", "mm",
-                              default=2.0, check="> 0", switch="generator", only=("joint_2d",)),
+                              default=2.0, check="> 0", switch="generator", only=_JOINTS),
         "bone_ny": Key("integer", "cells through the upper bone", default=3, check=">= 1", switch="generator",
                        only=("joint_2d",)),
         "file": Key("string", "gmsh mesh file, relative to the scene file's folder", required=True,
