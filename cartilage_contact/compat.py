@@ -10,9 +10,9 @@ else:
     from dolfinx.io import gmshio  # noqa: F401
 
 
-def model_to_mesh(model, comm, rank, gdim):
+def model_to_mesh(model, comm, rank, gdim, partitioner=None):
     """(mesh, cell_tags, facet_tags) from a gmsh model built on `rank` of `comm`."""
-    out = gmshio.model_to_mesh(model, comm, rank, gdim=gdim)
+    out = gmshio.model_to_mesh(model, comm, rank, gdim=gdim, partitioner=partitioner)
     if DOLFINX_VERSION >= (0, 10):
         return out.mesh, out.cell_tags, out.facet_tags
     return out[0], out[1], out[2]
