@@ -440,6 +440,10 @@ SCHEMA = Table(doc="the top level of a scene file",
         "max_cutbacks": Key("integer", "step halvings before giving up", default=8, check=">= 0"),
         "linear_solver": Key("string", "direct (LU) linear solver", default="mumps", allowed={
             "mumps": "MUMPS", "superlu_dist": "SuperLU_DIST", "petsc": "PETSc's own LU (serial runs)"}),
+        "petsc_options": Key("string[]", "extra PETSc options for the Newton solver and its linear solver, "
+                             "\"name=value\" each, without the leading dash (e.g. \"ksp_type=gmres\", "
+                             "\"pc_type=bjacobi\", \"ksp_monitor=\"); applied after the defaults, so they override "
+                             "the direct solver", default=[], check="name=value"),
     }),
     "output": Table(doc="what a run writes", rules=(_rule_unique_outputs,), keys={
         "boundaries": Key("string[]", "facet groups tracked in history.csv (mean displacement, reaction force)",
@@ -540,7 +544,7 @@ def _amplitude(v):
 _SCALARS = {"number": (_number, "number"), "integer": (_integer, "integer"), "string": (_string, "string"),
             "boolean": (_boolean, "boolean"), "component": (_component, "number or \"free\"")}
 TYPES = {name: label for name, (_, label) in _SCALARS.items()}
-TYPES.update({"number[2]": "array of 2 numbers", "integer[3]": "array of 3 integers",
+TYPES.update({"number[2]": "array of 2 numbers", "number[3]": "array of 3 numbers", "integer[3]": "array of 3 integers",
               "number[]": "array of numbers", "component[]": "array of numbers or \"free\"",
               "string[]": "array of strings", "amplitude": "array of [t, a] points"})
 
@@ -575,6 +579,9 @@ def _passes(check, x):
         return bool(x.strip())
     if check == "a .msh file":
         return x.lower().endswith(".msh")
+    if check == "name=value":
+        name = x.split("=", 1)[0]
+        return "=" in x and bool(name) and not name.startswith("-") and " " not in name
     for part in check.split(" and "):
         op, bound = part.split()
         if not _COMPARE[op](float(x), float(bound)):

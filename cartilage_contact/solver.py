@@ -239,6 +239,9 @@ class BlockSystem:
         if solver == "mumps":
             o[prefix + "mat_mumps_icntl_14"] = 100   # workspace headroom (percent)
             o[prefix + "mat_mumps_icntl_24"] = 1     # detect null pivots instead of failing
+        for item in opts.get("petsc_options", []):   # the scene's own options override the defaults
+            name, value = item.split("=", 1)
+            o[prefix + name] = value
         snes.setFromOptions()
         snes.setFunction(self.residual, self.b)
         snes.setJacobian(self.jacobian, self.A, self.A)

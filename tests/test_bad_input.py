@@ -219,7 +219,10 @@ def test_generated_group_names_are_those_of_the_geometry():
              ("layer", {"load_width": 0.5}, geometry.layer(comm, nx=2, ny=1, load_width=0.5)),
              ("slab", {}, geometry.slab(comm, cells=(1, 1, 1))),
              ("two_layers", {}, geometry.two_layers(comm, lower=(1, 1, 1, 1), upper=(1, 1, 1, 1))),
-             ("joint_2d", {}, geometry.joint_2d(comm, lower=(10.0, 1.0, 4, 1), upper_cells=(4, 1, 1)))]
+             ("joint_2d", {}, geometry.joint_2d(comm, lower=(10.0, 1.0, 4, 1), upper_cells=(4, 1, 1))),
+             ("two_slabs", {}, geometry.two_slabs(comm, lower=((1, 1, 1), (1, 1, 1)), upper=((1, 1, 1), (1, 1, 1)))),
+             ("joint_3d", {}, geometry.joint_3d(comm, lower=((8, 8, 1), (2, 2, 1)), upper_cells=(2, 1, 1),
+                                                centre=(4, 4), half_span=2.0))]
     for generator, mesh, tm in cases:
         regions, facets = checks.GENERATED_GROUPS[generator](mesh)
         assert regions == set(tm.regions) and facets == set(tm.boundaries), generator

@@ -62,7 +62,8 @@ def test_minimal_scene_gets_its_defaults():
     assert sc["bodies"] == MINIMAL["bodies"]
     assert sc["boundary"] == []
     assert sc["time"] == {"segments": [{"end": 1.0, "steps": 10}]}
-    assert sc["solver"] == {"rtol": 1e-9, "atol": 1e-12, "max_it": 25, "max_cutbacks": 8, "linear_solver": "mumps"}
+    assert sc["solver"] == {"rtol": 1e-9, "atol": 1e-12, "max_it": 25, "max_cutbacks": 8, "linear_solver": "mumps",
+                            "petsc_options": []}
     assert sc["output"] == {"boundaries": [], "fields": True, "field_every": 1}
     assert "title" not in sc
 
@@ -185,7 +186,7 @@ def test_keys_of_another_variant_are_refused():
 
 def test_bad_choice_suggests_the_close_one():
     m = error(scene(mesh__generator="lyer"))
-    assert "mesh.generator = 'lyer': must be one of 'layer', 'slab', 'two_layers', 'joint_2d', 'file'; did you mean 'layer'? (how the mesh" in m
+    assert "mesh.generator = 'lyer': must be one of 'layer', 'slab', 'two_layers', 'joint_2d', 'two_slabs', 'joint_3d', 'file'; did you mean 'layer'? (how the mesh" in m
     assert "solver.linear_solver = 'umfpack': must be one of 'mumps', 'superlu_dist', 'petsc' (direct" in \
         error(scene(solver={"linear_solver": "umfpack"}))
 
@@ -426,3 +427,10 @@ def test_reference_mentions_every_key():
     assert "layer: `\"quadrilateral\"`; slab: `\"hexahedron\"`" in md
     assert "- `\"bone\"`: u = 0 and W.N = 0" in md
     assert "One name may carry one mechanical condition" in md
+
+
+def test_petsc_options_are_name_value_pairs():
+    sc = S.validate(scene(solver={"petsc_options": ["ksp_type=gmres", "ksp_monitor="]}))
+    assert sc["solver"]["petsc_options"] == ["ksp_type=gmres", "ksp_monitor="]
+    m = error(scene(solver={"petsc_options": ["-ksp_type gmres"]}))
+    assert "solver.petsc_options" in m and "name=value" in m
