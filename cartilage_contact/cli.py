@@ -6,7 +6,7 @@
     cartilage-contact sweep SCENE --set K=V1,V2 --out DIR [--jobs N]   one run per combination, sweep.csv/png
     cartilage-contact scene-reference [--out F]    the scene file reference (Markdown; docs/scenes.md)
     cartilage-contact demo [--out DIR]             the main demo
-    cartilage-contact bench [NAME] [--quick]       benchmarks: error against wall time (JSON + PNG)
+    cartilage-contact bench [NAME] [--quick]       benchmarks: error vs wall time, costs, scaling (JSON + PNG)
 
 Exit codes: 0 done, 1 a run failed (a step did not converge after its cut-backs), 2 a problem in the input
 (one line on stderr naming the file, the key and the fix).
@@ -152,9 +152,10 @@ def build_parser():
     ref.add_argument("--out", help="write it to this file instead (e.g. docs/scenes.md)")
     ref.set_defaults(func=cmd_scene_reference, parser=ref)
     b = sub.add_parser("bench", help="benchmarks: error against wall time (not part of the tests)")
-    b.add_argument("names", nargs="*", help="creep, hertz, cylinder (default: all)")
+    b.add_argument("names", nargs="*", help="creep, hertz, cylinder, patch, indentation, scaling, kernels, costs, "
+                   "skips (default: all)")
     b.add_argument("--out", default="results/bench", help="output folder (JSON and PNG per benchmark)")
-    b.add_argument("--quick", action="store_true", help="coarse versions, about a minute")
+    b.add_argument("--quick", action="store_true", help="coarse versions (a few minutes for all)")
     b.set_defaults(func=cmd_bench, parser=b)
     return p
 

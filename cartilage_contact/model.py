@@ -92,7 +92,8 @@ class Model:
 
     def set_time(self, t, dt):
         self.state.dt.value = dt
-        self.system.matrix_key = float(dt)
+        # equal steps differ by round-off (t_{i+1} - t_i): key on 12 digits so they share one factorization
+        self.system.matrix_key = float(f"{float(dt):.12g}")
         for tv in self.timed:
             tv.update(t)
         if self.contact is not None:
