@@ -7,6 +7,7 @@
     cartilage-contact scene-reference [--out F]    the scene file reference (Markdown; docs/scenes.md)
     cartilage-contact demo [--out DIR]             the main demo
     cartilage-contact bench [NAME] [--quick]       benchmarks: error against wall time (JSON + PNG)
+    cartilage-contact stress [NAME ...] [--out DIR] [--doc F]   stress tests of numerical stability (table)
 
 Exit codes: 0 done, 1 a run failed (a step did not converge after its cut-backs), 2 a problem in the input
 (one line on stderr naming the file, the key and the fix).
@@ -111,6 +112,12 @@ def cmd_bench(args, parser):
     return bench.main(args.names, args.out, quick=args.quick)
 
 
+def cmd_stress(args, parser):
+    from cartilage_contact import stress
+
+    return stress.main(args.names, args.out, args.doc)
+
+
 def build_parser():
     p = argparse.ArgumentParser(prog="cartilage-contact",
                                 description="Biphasic cartilage contact on FEniCSx (units: mm, N, MPa, s)")
@@ -156,6 +163,11 @@ def build_parser():
     b.add_argument("--out", default="results/bench", help="output folder (JSON and PNG per benchmark)")
     b.add_argument("--quick", action="store_true", help="coarse versions, about a minute")
     b.set_defaults(func=cmd_bench, parser=b)
+    st = sub.add_parser("stress", help="stress tests of numerical stability: a table of outcomes (JSON + Markdown)")
+    st.add_argument("names", nargs="*", help="cases (default: all; see cartilage_contact/stress.py)")
+    st.add_argument("--out", default="results/stress", help="output folder (a run folder per case)")
+    st.add_argument("--doc", help="also write the table with its header to this file (e.g. docs/stress.md)")
+    st.set_defaults(func=cmd_stress, parser=st)
     return p
 
 

@@ -98,6 +98,25 @@ class Model:
         if self.contact is not None:
             self.contact.set_time(t)
 
+    def min_det_F(self):
+        """The smallest det F (dimensionless) over the quadrature points and vertices of all cells (all ranks);
+        <= 0 means an inverted element. Large deformation only (small strain: None)."""
+        if self.scene["formulation"]["kinematics"] == "small_strain":
+            return None
+        if getattr(self, "_det_expr", None) is None:
+            import basix
+
+            msh = self.tm.mesh
+            cell = msh.basix_cell()
+            gauss, _ = basix.make_quadrature(cell, 2)
+            points = np.vstack([gauss, basix.geometry(cell)])
+            self._det_expr = fem.Expression(ufl.det(physics.deformation_gradient(self.state.u)), points)
+            n = msh.topology.index_map(msh.topology.dim).size_local
+            self._det_cells = np.arange(n, dtype=np.int32)
+        local = self._det_expr.eval(self.tm.mesh, self._det_cells)
+        value = float(local.min()) if local.size else np.inf
+        return self.comm.allreduce(value if np.isfinite(value) else -np.inf, op=MPI.MIN)
+
     def num_dofs(self):
         return {n: S.dofmap.index_map.size_global * S.dofmap.index_map_bs
                 for n, S in (("u", self.spaces.V), ("W", self.spaces.W), ("p", self.spaces.Q))}

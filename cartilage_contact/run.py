@@ -1,7 +1,9 @@
 """Time stepping of a scene: backward Euler on the scene's schedule, with cut-back of failed steps.
 
-A step whose Newton fails is retried with half the step (up to solver.max_cutbacks halvings in a row); after
-a successful short step the step doubles again until it is back on the schedule. After the allowed cut-backs
+A step whose Newton fails is retried with half the step (up to solver.max_cutbacks halvings in a row, and
+never below the scheduled step halved max_cutbacks times); after a successful short step the step doubles
+again until it is back on the schedule. A converged step with inverted elements (det F <= 0 somewhere, large
+deformation) counts as failed. After the allowed cut-backs
 the run stops with a message; every step already converged stays written.
 
 Checkpoint and resume (`cartilage-contact run SCENE --out DIR`, then `cartilage-contact run --resume DIR`):
@@ -131,17 +133,24 @@ def run(sc, out=None, comm=MPI.COMM_WORLD, on_step=None, log=None, checkpoint=Fa
                 model.state.u_n.x.array[:] = saved[0]
                 model.set_time(t + dt, dt)
                 ok, its, norms, reason = model.system.solve()
+                det_min = model.min_det_F() if ok else None
+                if det_min is not None and not det_min > 0:
+                    # Newton found a state with inverted elements (e.g. the far branch of a material past its
+                    # limit point): not a solution of the physical problem
+                    ok, reason = False, f"inverted elements, min det F = {det_min:.3g}"
                 if not ok:
                     model.system.restore(saved)
                     cut_in_row += 1
                     total_cut += 1
-                    if cut_in_row > max_cut:
+                    # stop after max_cut halvings in a row, and also when the step would fall below the
+                    # scheduled one halved max_cut times: steps that converge short of a target that keeps
+                    # failing would otherwise creep towards it for ever (each success resets cut_in_row)
+                    if cut_in_row > max_cut or dt / 2 < dt_sched / 2 ** max_cut * (1 - 1e-9):
                         raise StepFailure(
-                            f"Newton failed at t = {t + dt:.6g} s after {max_cut} cut-backs (last dt = {dt:.3g} s, "
-                            f"SNES reason {reason}, residuals {['%.2e' % r for r in norms]}); likely causes: a "
-                            "load step too large for the material (e.g. beyond the St Venant-Kirchhoff limit "
-                            "point), inverted elements, or a mesh too coarse for the deformation")
-                    log(f"  step to t = {t + dt:.6g} s failed (SNES reason {reason}); cutting dt to {dt / 2:.3g} s")
+                            f"Newton failed at t = {t + dt:.6g} s after {cut_in_row} cut-backs in a row, the step "
+                            f"down to {dt:.3g} s (the scheduled {dt_sched:.3g} s halved up to {max_cut} times; "
+                            f"{_why(reason)}, residuals {['%.2e' % r for r in norms]}); {_causes(norms)}")
+                    log(f"  step to t = {t + dt:.6g} s failed ({_why(reason)}); cutting dt to {dt / 2:.3g} s")
                     dt_try = dt / 2
                     continue
                 t += dt
@@ -191,6 +200,22 @@ def run(sc, out=None, comm=MPI.COMM_WORLD, on_step=None, log=None, checkpoint=Fa
     log(f"{status}: {step} steps to t = {t:.6g} s, {sum(its)} Newton iterations, "
         f"{summary['wall_time_s']['total']:.2f} s wall")
     return RunResult(model, history.rows, summary, newton)
+
+
+def _why(reason):
+    """Why a step failed: an SNES converged reason (a negative int) or a sentence."""
+    return reason if isinstance(reason, str) else f"SNES reason {reason}"
+
+
+def _causes(norms):
+    """The likely causes of a failed step, from its Newton residual norms."""
+    tail = [r for r in norms[1:] if np.isfinite(r)][-5:]
+    if len(tail) == 5 and max(tail) <= min(tail) * (1 + 1e-6):
+        return (f"the residual stalls at {tail[-1]:.3g} for the last iterations: a discrete switch flips from one "
+                "Newton iteration to the next (e.g. a contact node or master node on and off the other surface, "
+                "at a vertex or an end of it)")
+    return ("likely causes: a load step too large for the material (e.g. beyond the St Venant-Kirchhoff limit "
+            "point), inverted elements, or a mesh too coarse for the deformation")
 
 
 def _progress(log, row, times):
