@@ -210,7 +210,7 @@ def _why(reason):
 def _causes(norms):
     """The likely causes of a failed step, from its Newton residual norms."""
     tail = [r for r in norms[1:] if np.isfinite(r)][-5:]
-    if len(tail) == 5 and max(tail) <= min(tail) * (1 + 1e-6):
+    if len(tail) == 5 and max(tail) <= min(tail) * (1 + 1e-3):
         return (f"the residual stalls at {tail[-1]:.3g} for the last iterations: a discrete switch flips from one "
                 "Newton iteration to the next (e.g. a contact node or master node on and off the other surface, "
                 "at a vertex or an end of it)")

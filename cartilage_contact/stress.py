@@ -201,7 +201,10 @@ def case_permeability(k_m4):
     def check(res, extra):
         F = 0.5
         bal = max(abs(r["bottom_Ry"] - F * min(r["time"] / 1e-3, 1.0)) for r in res.history[1:]) / F
+        T = analytic.consolidation_time(1.0, HA, k_m4 * M4_TO_MM4)
+        dts = [r["dt"] for r in res.history[1:]]
         return bal <= 1e-6, {"force_balance_error": bal, "k_mm4_per_Ns": k_m4 * M4_TO_MM4,
+                             "dt_min_over_T": min(dts) / T, "dt_max_over_T": max(dts) / T,
                              "final_contact_width_mm": res.history[-1]["contact_width"],
                              "final_fluid_load_support": res.history[-1]["fluid_load_support"]}
     return sc, check, None
@@ -256,8 +259,8 @@ def case_sliding(facets=50, steps=100, x0=0.1137, end=1e6):
 
     def check(res, extra):
         err = max(float(np.abs(prof[:, 4] / p0 - 1).max()) for _, prof in extra["profiles"])
-        return err <= 1e-4, {"max_traction_error": err, "facets_crossed": facets,
-                             "slide_mm": float(res.history[-1].get("upper_top_ux", float("nan")))}
+        slide_done = float(res.history[-1]["upper_top_ux"])
+        return err <= 1e-4, {"max_traction_error": err, "facets_crossed": slide_done / h, "slide_mm": slide_done}
     return sc, check, _profile_sampler
 
 
@@ -373,20 +376,23 @@ def case_beyond_svk_limit():
 
 def case_permeability_contrast(k_lower_m4=1e-18, k_upper_m4=1e-12):
     """Two confined biphasic layers in contact: the lower nearly impermeable (1e-18 m^4/(N s)), the upper highly
-    permeable (1e-12): 6 decades apart. Creep under 0.01 MPa to 100 s. Oracle: the upper drains at once
+    permeable (1e-12): 6 decades apart. Creep under 0.01 MPa to 1e4 s (0.028 T of the slow layer). Oracle: the upper drains at once
     and the lower consolidates as a Terzaghi layer drained at its top: the settlement is the sum of two Terzaghi
-    layers (each under backward Euler, exact in space), to O(k_lower / k_upper)."""
+    layers (each under backward Euler, exact in space), to O(k_lower / k_upper). Reversed (the upper nearly
+    impermeable): the lower's fluid can only leave through the upper, whose pressure at its bottom stays the load's
+    (to 1e-5) while Tv < 0.03: the settlement is the upper's Terzaghi alone."""
     p0, H = 0.01, 0.5
     kl, ku = k_lower_m4 * M4_TO_MM4, k_upper_m4 * M4_TO_MM4
-    sc = _pair((0.2, H, 2, 10), (0.2, H, 3, 10), lower_mat=_mat(k=kl), upper_mat=_mat(k=ku),
+    sc = _pair((0.2, H, 2, 40), (0.2, H, 3, 40), lower_mat=_mat(k=kl), upper_mat=_mat(k=ku),
                boundary=_confined_pair_bcs({"type": "pressure", "value": p0}),
-               segments=[{"end": 100.0, "dt0": 1e-2, "growth": 1.5, "dt_max": 20.0}])
+               segments=[{"end": 1e4, "dt0": 1e-2, "growth": 1.5, "dt_max": 2e3}])
 
     def check(res, extra):
         dts = [r["dt"] for r in res.history[1:]]
         u = -np.array([r["upper_top_uy"] for r in res.history[1:]])
-        exact = (backward_euler_creep_settlement(dts, H, HA, kl, p0)
-                 + backward_euler_creep_settlement(dts, H, HA, ku, p0))
+        exact = backward_euler_creep_settlement(dts, H, HA, ku, p0)
+        if ku > kl:      # the lower drains through the permeable upper; else it cannot drain at all
+            exact = exact + backward_euler_creep_settlement(dts, H, HA, kl, p0)
         err = float(np.abs(u - exact).max() / (p0 * H / HA))
         return err <= 0.01, {"be_settlement_error_of_layer_u_eq": err, "k_ratio": ku / kl}
     return sc, check, None
@@ -412,7 +418,10 @@ CASES = {
     "surface_corner": (case_surface_corner, "slave body's corner on the master surface", True),
     "master_corner": (case_master_corner, "master body's corner inside the slave surface", True),
     "beyond_svk_limit": (case_beyond_svk_limit, "load 1.5 x the St Venant-Kirchhoff limit point", True),
-    "permeability_contrast": (case_permeability_contrast, "1e-18 and 1e-12 m^4/(N s) layers in contact", True),
+    "permeability_contrast": (case_permeability_contrast, "lower 1e-18, upper 1e-12 m^4/(N s) layers in contact",
+                              True),
+    "permeability_contrast_reversed": (lambda: case_permeability_contrast(1e-12, 1e-18),
+                                       "lower 1e-12, upper 1e-18 m^4/(N s) layers in contact", True),
 }
 EXPECT = {"beyond_svk_limit": "stop"}
 # cases whose failure lies in the contact discretization (contact_pair.py, being rewritten): the diagnosis
@@ -519,6 +528,8 @@ def run_case(name, out, comm=MPI.COMM_WORLD):
             outcome = "FAIL: stopped, but the last good state misses the oracle"
         else:
             outcome = "stopped"
+    if name in KNOWN and outcome != "converged":
+        outcome += " (contact_pair.py defect, see diagnosis)"
     row["outcome"] = outcome
     return row
 
@@ -540,7 +551,8 @@ def markdown(rows):
         if r["case"] in KNOWN and r["outcome"] != "converged":
             diag += f"; **diagnosis**: {KNOWN[r['case']]}"
         if r["status"] != "completed":
-            diag += f"; stopped at t = {r['final_time_s']:.4g} s: {r['message'][:160]}…"
+            msg = r["message"]
+            diag += f"; stopped: {msg.split(', residuals')[0]}; {msg.rsplit('); ', 1)[-1]}"
         nan = "yes" if (r["nan_history"] or r["nan_fields"]) else "none"
         lines.append(f"| `{r['case']}`: {r['description']} | {r['outcome']} | {r['steps']} | "
                      f"{r['newton_max']} / {r['newton_mean']:.2f} | {r['cutbacks']} | {nan} | {diag} |")

@@ -67,3 +67,10 @@ def test_a_target_that_keeps_failing_stops_the_run(monkeypatch):
     assert res.summary["status"] == "failed"
     assert res.summary["steps"] <= 1 + 3 + 1
     assert res.history[-1]["time"] < 2.0
+
+
+def test_failure_message_names_a_stalled_residual():
+    from cartilage_contact.run import _causes
+
+    assert "stalls at 0.000707" in _causes([9.48e-4] + [7.07e-4] * 25)
+    assert "stalls" not in _causes([1.0, 0.3, 0.1, 0.03, 0.01, 0.003, 0.001])
