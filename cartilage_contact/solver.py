@@ -233,6 +233,16 @@ class BlockSystem:
         o[prefix + "snes_max_it"] = opts.get("max_it", 25)
         o[prefix + "snes_divergence_tolerance"] = -1
         o[prefix + "ksp_type"] = "preonly"
+        if not self.linear:
+            # a step's later Newton iterations reuse the factors of its first one: GMRES on the exact Jacobian,
+            # preconditioned by that LU, converges in a few iterations and keeps Newton's quadratic rate
+            # (the factorization is most of an iteration's cost). A new pattern (contact pairs) refactors.
+            o[prefix + "snes_lag_preconditioner"] = 1000
+            o[prefix + "ksp_type"] = "gmres"
+            o[prefix + "ksp_gmres_restart"] = 100
+            o[prefix + "ksp_rtol"] = 1e-12
+            o[prefix + "ksp_atol"] = 1e-50
+            o[prefix + "ksp_max_it"] = 100
         o[prefix + "pc_type"] = "lu"
         solver = LINEAR_SOLVERS[opts.get("linear_solver", "mumps")]
         o[prefix + "pc_factor_mat_solver_type"] = solver

@@ -424,20 +424,17 @@ CASES = {
                                        "lower 1e-12, upper 1e-18 m^4/(N s) layers in contact", True),
 }
 EXPECT = {"beyond_svk_limit": "stop"}
-# cases whose failure lies in the contact discretization (contact_pair.py, being rewritten): the diagnosis
+# cases whose oracle the paper's discretization misses by construction: the diagnosis
 KNOWN = {
-    "surface_corner": "contact_pair.py: where the slave surface ends inside the master, the master-side traction "
-                      "lambda^m is integrated over whole master facets, also beyond the slave's end, so the master "
-                      "receives more force than the slave transmits (action != reaction); the error shrinks "
-                      "like h^0.8 under refinement (0.22, 0.13, 0.07 at 1x, 2x, 4x); NTS balances exactly",
-    "master_corner": "contact_pair.py: where the master surface ends inside the slave, the slave-side traction is "
+    "surface_corner": "the proposed method's master nodes take lambda from their projection on the slave surface "
+                      "(zero beyond it) and lambda^m is interpolated over whole master facets, so the master "
+                      "facet holding the slave's end carries half a facet of traction whatever the end's position "
+                      "in it: the master receives more force than the slave transmits (action != reaction) "
+                      "where the traction does not vanish at the slave's end; the error shrinks like h^0.8 under "
+                      "refinement (0.22, 0.13, 0.07 at 1x, 2x, 4x); NTS balances exactly",
+    "master_corner": "where the master surface ends inside the slave, the slave-side traction is "
                      "integrated over slave facets reaching beyond the master's end and the master receives less "
                      "force (0.0077 of 0.01 N/mm; 0.23, 0.16, 0.09 at 1x, 2x, 4x); NTS balances exactly",
-    "sliding_end_on_vertex": "contact_pair.py: a master node at the slave surface's end (back-projection xi = +-1 "
-                             "on the end facet) flips between on and off the slave surface (_off_surface / "
-                             "_beyond_end decided by round-off) from one Newton iteration to the next; its nodal "
-                             "force lambda h_m / 2 = 5e-4 N/mm switches on and off and the residual stalls at "
-                             "7.07e-4 (sqrt 2 x 5e-4, both ends) for 25 iterations at every cut-back",
 }
 CHEAP = [name for name, (_, _, cheap) in CASES.items() if cheap]
 
