@@ -526,7 +526,7 @@ def run_case(name, out, comm=MPI.COMM_WORLD):
         else:
             outcome = "stopped"
     if name in KNOWN and outcome != "converged":
-        outcome += " (contact_pair.py defect, see diagnosis)"
+        outcome += " (a limit of the discretization, see diagnosis)"
     row["outcome"] = outcome
     return row
 
