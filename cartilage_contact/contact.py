@@ -287,6 +287,11 @@ class RigidContact:
         total_area = self.comm.allreduce(float(self.surface.area[:self.surface.n_owned].sum()))
         self.d_scale = self.c_n * total_area      # prescribed-position rows, scaled like force rows
 
+    def coupling(self):
+        """The solver's preallocation hint (see ContactPair.coupling): a rigid obstacle couples no bodies; its
+        constraint rows hold a node's gdim + 1 entries (the force rows are denser and grow)."""
+        return np.zeros(0, dtype=np.int64), 0, 4 * self.gdim + 8
+
     # ---- state
     def set_time(self, t):
         """Start of a step (or of a retried step): reset the count of active-set changes."""

@@ -266,6 +266,12 @@ class ContactPair:
             setattr(self, f"keep_u_{key}", comm.allreduce(keep_u - 1) + 1)
             setattr(self, f"keep_w_{key}", comm.allreduce(keep_w - 1) + 1)
 
+    def coupling(self):
+        """(global bulk rows that the pair couples across bodies, room per such row for new entries in the
+        bulk and multiplier blocks, entries per constraint row): the solver preallocates from it."""
+        rows = np.concatenate([getattr(self, f"{f}_{k}").ravel() for f in ("u", "w") for k in ("s", "m")])
+        return rows.astype(np.int64), (100 if self.gdim == 3 else 24), (64 if self.gdim == 3 else 24)
+
     def set_time(self, t):
         self.t = t
         self.changes_in_step = 0

@@ -92,19 +92,6 @@ class BlockSystem:
         self.n_bulk = n_b
         self.z = con.initial_z()
 
-        def aij(rows, cols, nnz):
-            M = PETSc.Mat().createAIJ(((rows, None), (cols, None)), nnz=nnz, comm=comm)
-            M.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, False)
-            M.setUp()
-            return M
-
-        self.B = aij(n_b, n_z, 8)
-        self.C = aij(n_z, n_b, 4 * con.gdim + 8)
-        self.Z = aij(n_z, n_z, 8)
-        self.b_z = PETSc.Vec().createMPI((n_z, PETSc.DECIDE), comm=comm)
-        self.A = PETSc.Mat().createNest([[self.A00, self.B], [self.C, self.Z]], comm=comm)
-        self.x = PETSc.Vec().createMPI((n_b + n_z, PETSc.DECIDE), comm=comm)
-        self.b = self.x.duplicate()
         # global bulk indices of u and W at the slave nodes
         lg = self.A00.getLGMap()[0]
         iss = cpp_petsc.create_index_sets([(f.function_space.dofmap.index_map, f.function_space.dofmap.index_map_bs)
@@ -119,6 +106,27 @@ class BlockSystem:
 
         u_global, w_global = to_global(0), to_global(1)     # local unrolled dofs of u / W -> global rows
         con.bind(u_global, w_global)
+        # rows that contact couples across bodies get room for their new entries: inserting beyond a row's
+        # preallocation makes PETSc copy the whole matrix, once per overflowing row
+        rows, extra, z_row = con.coupling()
+        r0, r1 = self.A00.getOwnershipRange()
+        rows = np.unique(rows[(rows >= r0) & (rows < r1)]) - r0
+        self.A00 = _with_room(self.A00, self._assembled_pattern(), rows, extra)
+        room = np.zeros(n_b, dtype=PETSc.IntType)
+        room[rows] = extra
+        self.B = _aij(comm, n_b, n_z, np.maximum(room, 1))
+        self.C = _aij(comm, n_z, n_b, np.full(n_z, z_row, dtype=PETSc.IntType))
+        self.Z = _aij(comm, n_z, n_z, np.full(n_z, 4, dtype=PETSc.IntType))
+        self.b_z = PETSc.Vec().createMPI((n_z, PETSc.DECIDE), comm=comm)
+        self.A = PETSc.Mat().createNest([[self.A00, self.B], [self.C, self.Z]], comm=comm)
+        self.x = PETSc.Vec().createMPI((n_b + n_z, PETSc.DECIDE), comm=comm)
+        self.b = self.x.duplicate()
+
+    def _assembled_pattern(self):
+        """The bulk Jacobian assembled once (its values do not matter): its CSR structure."""
+        assemble_matrix_block(self.A00, self.J, bcs=self.bcs, diagonal=1.0)
+        self.A00.assemble()
+        return self.A00.getValuesCSR()
 
     # ---- vector <-> Functions
     def _scatter_to_functions(self, x):
@@ -208,11 +216,18 @@ class BlockSystem:
             self.A.assemble()
             # New contact pairs (sliding) add nonzeros; the nest does not tell the LU that its pattern
             # changed, so drop the factorization then: the next solve redoes the symbolic analysis.
+            # A changed active set also changes rows fundamentally (gap row <-> multiplier row): the reused
+            # factors would make a poor preconditioner, so refactor then too.
             nnz = sum(int(M.getInfo()["nz_used"]) for M in (self.A00, self.B, self.C, self.Z))
-            if nnz != getattr(self, "_nnz", None):
+            active = np.asarray(self.constraint.active)
+            moved = getattr(self, "_factored_active", None)
+            moved = moved is None or moved.shape != active.shape or bool(np.any(moved != active))
+            moved = bool(self.A.getComm().tompi4py().allreduce(int(moved)))
+            if nnz != getattr(self, "_nnz", None) or moved:
                 if getattr(self, "_nnz", None) is not None:
                     self.snes.getKSP().getPC().reset()
                 self._nnz = nnz
+                self._factored_active = active.copy()
             self.timers.add("contact", time.perf_counter() - t1)
 
     # ---- SNES set-up
@@ -307,6 +322,43 @@ class BlockSystem:
     def destroy(self):
         for obj in (self.snes, self.A, self.b, self.x):
             obj.destroy()
+
+
+def _aij(comm, rows, cols, nnz):
+    """An AIJ matrix preallocated with nnz (per local row) entries in each of its diagonal and off-diagonal
+    parts; more may be inserted (at a cost)."""
+    n_cols = comm.tompi4py().allreduce(cols)
+    d_nnz = np.minimum(nnz, cols).astype(PETSc.IntType)           # PETSc refuses more than a row can hold
+    o_nnz = np.minimum(nnz, n_cols - cols).astype(PETSc.IntType)
+    M = PETSc.Mat().createAIJ(((rows, None), (cols, None)), nnz=(d_nnz, o_nnz if comm.size > 1 else 0), comm=comm)
+    M.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, False)
+    M.setUp()
+    return M
+
+
+def _with_room(A, csr, rows, extra):
+    """A copy of the (assembled) AIJ matrix A with its pattern, its local-to-global map, and `extra` more
+    preallocated entries (diagonal and off-diagonal part each) in the local rows `rows`."""
+    ai, aj, _ = csr
+    comm = A.getComm()
+    r0, r1 = A.getOwnershipRange()
+    c0, c1 = A.getOwnershipRangeColumn()
+    n, N = r1 - r0, A.getSize()[1]
+    row_of = np.repeat(np.arange(n), np.diff(ai))
+    inside = (aj >= c0) & (aj < c1)
+    d_nnz = np.bincount(row_of[inside], minlength=n)
+    o_nnz = np.bincount(row_of[~inside], minlength=n)
+    d_nnz[rows] += extra
+    o_nnz[rows] += extra
+    d_nnz = np.minimum(d_nnz, c1 - c0).astype(PETSc.IntType)
+    o_nnz = np.minimum(o_nnz, N - (c1 - c0)).astype(PETSc.IntType)
+    B = PETSc.Mat().createAIJ(A.getSizes(), nnz=(d_nnz, o_nnz if comm.size > 1 else 0), comm=comm)
+    B.setLGMap(*A.getLGMap())
+    B.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, False)
+    B.setValuesCSR(ai, aj, np.zeros(len(aj)))
+    B.assemble()
+    A.destroy()
+    return B
 
 
 def convergence_rate(norms):
