@@ -327,7 +327,9 @@ class ContactPair:
             tol_l = 1e-6 * max(float(np.abs(lam).max()), 1e-300)
             tol_g = 1e-6 * self.h_ref
             bad = (self.active & (lam < -tol_l)) | (~self.active & found & (proj.gap < -tol_g))
-            self.active_changed = bool(self.comm.allreduce(int(np.any(bad[mine]))))
+            lost = self.active & ~found          # slid off the master surface: no gap to hold (it would be inf)
+            self.active = self.active & found
+            self.active_changed = bool(self.comm.allreduce(int(np.any((bad | lost)[mine]))))
             return
         changed = self.comm.allreduce(int(np.any(active[mine] != self.active[mine])))
         self.active_changed = bool(changed)

@@ -110,7 +110,7 @@ def test_hertz_peak_pressure_and_half_width_converge():
     for nx, ny, grading in ((50, 25, 1.12), (100, 50, 1.06)):
         res, X, lam, hz, h = _hertz(nx, ny, grading)
         peak_err = lam.max() / hz.p_max - 1
-        a_fe = X[lam > 0].max()
+        a_fe = X[lam > 1e-10 * lam.max()].max()     # loaded nodes (round-off multipliers do not count)
         print(f"Hertz h = {h:.3f} mm: peak {lam.max():.5f} vs {hz.p_max:.5f} MPa ({100 * peak_err:+.2f} %), "
               f"last loaded node {a_fe:.3f} vs a = {hz.a:.3f} mm, "
               f"Newton {res.summary['newton_iterations']['total']}")
@@ -177,7 +177,7 @@ def test_traction_and_pressure_are_smooth():
               f"({int(active.sum())} contact nodes)")
         assert dev_l <= 0.01 and dev_p <= 0.01
     _, X, lam, _, _ = _hertz(100, 50, 1.06)
-    dev = smooth_trend_deviation(X, lam, lam > 0)
+    dev = smooth_trend_deviation(X, lam, lam > 1e-10 * lam.max())
     print(f"Hertz: lambda deviation from trend {dev:.2e}")
     assert dev <= 0.01
 
