@@ -189,23 +189,21 @@ def test_sliding_patch_traction_stays_uniform():
 
 def test_two_layer_example_coarse():
     """The paper's second example on a coarse mesh (demos/two_layer_sliding.toml, 60/30 cells): the proposed
-    method carries the full 1 N/mm and slides 2 mm at constant load; NTS chatters and stops early in the
-    loading ramp (the paper saw NTS diverge after 0.19 N)."""
+    method carries the full 1 N/mm and slides 2 mm at constant load (NTS: tests/test_joint_2d.py)."""
     import sys
 
     sys.path.insert(0, os.path.join(TOP, "demos"))
     import two_layer_sliding as demo
 
     coarse = {"mesh.lower_nx": 60, "mesh.upper_nx": 30, "mesh.lower_ny": 3, "mesh.upper_ny": 3}
-    facts = demo.ramp_comparison(MPI.COMM_WORLD, **coarse)
-    assert facts["proposed"]["status"] == "completed"
-    assert facts["nts"]["status"] == "failed" and facts["nts"]["final_time"] < 0.0019
+    ramp = demo.ramp_run(MPI.COMM_WORLD, "proposed", **coarse)
+    assert ramp["status"] == "completed"
     sc = demo.load_scene(**coarse, **{"time.segments": [{"end": 0.01, "steps": 10}, {"end": 0.21, "steps": 40}],
                                       "output.fields": False})
     res = run(sc, log=lambda *a: None)
     its = [r["newton_iterations"] for r in res.history[11:]]
     last = res.history[-1]
-    print(f"two layers (coarse): NTS stopped at {facts['nts']['final_time'] * 100:.4f} N/mm of 1; sliding 2 mm: "
+    print(f"two layers (coarse): ramp Newton {ramp['newton']}; sliding 2 mm: "
           f"Newton {np.mean(its):.2f} per step (max {max(its)}), cut-backs {res.summary['cutbacks']}, contact "
           f"force {last['contact_Fy']:.6f} N/mm, fluid load support {last['fluid_load_support']:.3f}")
     assert res.summary["status"] == "completed"
