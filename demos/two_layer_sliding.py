@@ -13,6 +13,8 @@
    trailing edge grows past the leading-edge one); the relative fluid flux field with arrows and its size
    behind the trailing and ahead of the leading edge. -> sliding_centre.png, sliding_profiles.png,
    sliding_lower_surface.png, sliding_flux.png, sliding.json
+3. With --peclet (or --peclet-only): the coarse sliding with both layers' permeability x 1, 10, 100, 1000
+   (Peclet number 1,900 down to 1.9): bulges and edge fluxes. -> sliding_peclet.json
 """
 
 import argparse
@@ -143,6 +145,19 @@ def nts_sliding(comm, slide_end=0.11, steps=40, max_cutbacks=4, **changes):
             "cutbacks": res.summary["cutbacks"], "message": res.summary["message"][:300]}
 
 
+def crop(snap, x0, x1):
+    """A snapshot (dict of arrays) with only the cells whose current centres lie in x0 < x < x1 (mm)."""
+    x, cells = np.asarray(snap["x"]), np.asarray(snap["cells"])
+    c = (x[:, 0] + np.asarray(snap["u"])[:, 0])[cells].mean(axis=1)
+    keep = (c > x0) & (c < x1)
+    used = np.unique(cells[keep])
+    renum = np.full(len(x), -1)
+    renum[used] = np.arange(len(used))
+    return {"x": x[used], "u": np.asarray(snap["u"])[used], "cells": renum[cells[keep]],
+            "p": np.asarray(snap["p"])[keep], "w": np.asarray(snap["w"])[keep], "cell_type": snap["cell_type"],
+            "t": snap["t"]}
+
+
 def slide(out, comm, **changes):
     sc = load_scene(**changes)
     folder = os.path.join(out, "sliding")
@@ -246,12 +261,62 @@ def sliding_plots(out, folder, middle=15.0):
     fig.savefig(os.path.join(out, "sliding_lower_surface.png"), dpi=120)
     plt.close("all")
     snap = min(loaded, key=lambda d: abs(float(d["t"]) - SLIDE_START - 0.5))
-    post.picture_fields(snap, os.path.join(out, "sliding_flux.png"), window=(1800, 500),
-                        title=f"{float(snap['t']) - SLIDE_START:.2f} s of sliding: pore pressure and relative fluid flux")
+    _, p = min(profiles, key=lambda tp: abs(tp[0] - float(snap["t"])))
+    contact = p["x"][p["active"] > 0]
+    post.picture_fields_framed(crop(snap, contact.min() - 3.0, contact.max() + 3.0),
+                               os.path.join(out, "sliding_flux.png"), width=1800,
+                               title=f"{float(snap['t']) - SLIDE_START:.2f} s of sliding (right): pore pressure, "
+                                     "relative fluid flux arrows")
     return facts
 
 
-def main(out="results/sliding", comm=MPI.COMM_WORLD):
+COARSE = {"mesh.lower_nx": 60, "mesh.upper_nx": 30, "mesh.lower_ny": 3, "mesh.upper_ny": 3}
+
+
+def peclet(k, v=10.0, h=1.0, E=0.675, nu=0.125):
+    """Peclet number v h / (H_A k) of the sliding (v mm/s, h mm, k mm^4/(N s), H_A the aggregate modulus)."""
+    return v * h / (E * (1 - nu) / ((1 + nu) * (1 - 2 * nu)) * k)
+
+
+def peclet_sweep(out, comm, factors=(1, 10, 100, 1000), slide_end=0.92):
+    """Coarse sliding runs with both layers' permeability scaled by `factors` (a lower Peclet number): the
+    lower surface's bulges ahead of / behind the contact and the edge fluxes at 0.1, 0.5 and 0.9 s of sliding.
+    Writes sliding_peclet.json; returns {factor: facts}."""
+    k0 = load_scene()["bodies"]["lower"]["permeability"]["k"]
+    facts = {}
+    for f in factors:
+        k = k0 * f
+        folder = os.path.join(out, f"peclet_x{f:g}")
+        sc = load_scene(**COARSE, **{"bodies.lower.permeability.k": k, "bodies.upper_cartilage.permeability.k": k,
+                                     "time.segments": [{"end": SLIDE_START, "steps": 10},
+                                                       {"end": slide_end, "steps": int(round((slide_end - SLIDE_START) / 0.005))}],
+                                     "output.field_every": 10})
+        res = run(sc, folder, comm, log=lambda *a: None)
+        row = {"k": k, "peclet": peclet(k), "status": res.summary["status"], "samples": {}}
+        if comm.rank == 0:
+            profiles = [io.read_contact_profile(os.path.join(folder, "contact", n))
+                        for n in sorted(os.listdir(os.path.join(folder, "contact")))]
+            snaps = [np.load(os.path.join(folder, "fields", n)) for n in sorted(os.listdir(os.path.join(folder, "fields")))]
+            for s in SAMPLE:
+                snap = min(snaps, key=lambda d: abs(float(d["t"]) - SLIDE_START - s))
+                X, uy = lower_surface(snap)
+                _, p = min(profiles, key=lambda tp: abs(tp[0] - float(snap["t"])))
+                contact = p["x"][p["active"] > 0]
+                lead, trail = bulges(X, uy, contact.max(), contact.min())
+                w_trail, w_lead = edge_flux(snap, contact.max(), contact.min())
+                row["samples"][f"{s:g}"] = {"t_sliding_s": float(snap["t"]) - SLIDE_START, "bulge_leading_um": 1e3 * lead,
+                                            "bulge_trailing_um": 1e3 * trail, "flux_trailing_mm_s": w_trail,
+                                            "flux_leading_mm_s": w_lead}
+            print(f"k x {f:g} (Peclet {row['peclet']:.3g}): " + "; ".join(
+                f"{s} s: bulges {r['bulge_leading_um']:.1f}/{r['bulge_trailing_um']:.1f} um, flux "
+                f"{r['flux_leading_mm_s']:.2e}/{r['flux_trailing_mm_s']:.2e} mm/s (leading/trailing)"
+                for s, r in row["samples"].items()))
+        facts[f"{f:g}"] = row
+    io.write_json(os.path.join(out, "sliding_peclet.json"), facts, comm)
+    return facts
+
+
+def main(out="results/sliding", comm=MPI.COMM_WORLD, with_peclet=False):
     if comm.rank == 0:
         os.makedirs(out, exist_ok=True)
     facts = ramp_comparison(comm)
@@ -282,9 +347,18 @@ def main(out="results/sliding", comm=MPI.COMM_WORLD):
               f"{np.mean(its):.2f} max {max(its)}, {res.summary['cutbacks']} cut-backs, "
               f"{res.summary['wall_time_s']['total']:.1f} s wall")
         print(json.dumps({k: v for k, v in slide_facts.items() if k != "run"}, indent=1))
+    if with_peclet:
+        peclet_sweep(out, comm)
 
 
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default="results/sliding", help="output folder")
-    main(ap.parse_args().out)
+    ap.add_argument("--peclet", action="store_true", help="also the coarse permeability sweep (sliding_peclet.json)")
+    ap.add_argument("--peclet-only", action="store_true", help="only the coarse permeability sweep")
+    args = ap.parse_args()
+    if args.peclet_only:
+        os.makedirs(args.out, exist_ok=True)
+        peclet_sweep(args.out, MPI.COMM_WORLD)
+    else:
+        main(args.out, with_peclet=args.peclet)
