@@ -97,7 +97,7 @@ def field_picture(folder, path, y_cut):
     pl.add_mesh(half, scalars="p", show_edges=True, edge_color="gray", cmap="coolwarm", ambient=0.4,
                 scalar_bar_args={"title": "pore pressure p (MPa)", "vertical": True, "position_x": 0.86,
                                  "position_y": 0.15, "height": 0.7})
-    pl.add_text(f"t = {float(snap['t']):.3g} s (end of sliding): cut at y = {y_cut:g} mm", font_size=11)
+    pl.add_text(f"t = {float(snap['t']):.3g} s (the last snapshot, sliding): cut at y = {y_cut:g} mm", font_size=11)
     pl.view_vector((0.45, -1.0, 0.5))
     pl.camera.zoom(1.5)
     pl.screenshot(str(path))
