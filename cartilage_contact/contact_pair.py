@@ -196,7 +196,7 @@ class ContactPair:
     changes_in_step: int = 0
     state: dict = field(default_factory=dict)
 
-    FREEZE_AFTER = 8     # active-set changes within one Newton solve before the set is frozen for that solve
+    FREEZE_AFTER = 4     # active-set changes within one Newton solve before the set is frozen for that solve
 
     def __post_init__(self):
         s = self.slave
@@ -329,6 +329,7 @@ class ContactPair:
             bad = (self.active & (lam < -tol_l)) | (~self.active & found & (proj.gap < -tol_g))
             lost = self.active & ~found          # slid off the master surface: no gap to hold (it would be inf)
             self.active = self.active & found
+            self.violators = bad & mine
             self.active_changed = bool(self.comm.allreduce(int(np.any((bad | lost)[mine]))))
             return
         changed = self.comm.allreduce(int(np.any(active[mine] != self.active[mine])))
@@ -338,6 +339,19 @@ class ContactPair:
         if self.changes_in_step >= self.FREEZE_AFTER:
             self.frozen = True
             self.frozen_steps = getattr(self, "frozen_steps", 0) + 1
+
+    def correct_frozen(self):
+        """Called when Newton has converged with a frozen active set that violates the contact conditions:
+        flip only the violators (active with lambda < 0 -> inactive, inactive and penetrating -> active) and
+        let Newton go on from there, instead of failing the step. Returns whether anything was flipped."""
+        if not getattr(self, "frozen", False):
+            return False
+        flip = getattr(self, "violators", np.zeros(len(self.active), dtype=bool))
+        if not self.comm.allreduce(int(np.any(flip))) and not self.active_changed:
+            return False
+        self.active = self.active ^ flip
+        self.frozen_corrections = getattr(self, "frozen_corrections", 0) + 1
+        return True
 
     # ------------------------------------------------------------------------------------- residual
     def residual(self, z_full, b_bulk, b_z):

@@ -205,6 +205,15 @@ def tributary_areas(x, facets, Nq, dNq, wq, area, darea):
                         darea[e, k, m * d + c] += wk * s / na
 
 
+@numba.njit(cache=True)
+def _pair_buffers(d, nn):
+    """Work arrays of one pair's linearization (contact_geometry.pair_linearization_into) and shape values:
+    xi, x_m, n, dg, d2g, dxi, dn, N, dN, d2N and the facet's node coordinates."""
+    m = d * (nn + 1)
+    return (np.empty(d - 1), np.empty(d), np.empty(d), np.empty(m), np.empty((m, m)), np.empty((d - 1, m)),
+            np.empty((d, m)), np.empty(nn), np.empty((nn, d - 1)), np.empty((nn, d - 1, d - 1)), np.empty((nn, d)))
+
+
 # --------------------------------------------------------------------------------- master-node values
 
 @numba.njit(cache=True)
@@ -220,17 +229,7 @@ def master_values(xm, xs, sfacets, facet_of, on, lam, pi, out_lam, out_pi, shape
     nn = sfacets.shape[1]
     kind = cg.facet_kind(d, nn)
     m = d * (nn + 1)
-    xi = np.empty(d - 1)
-    xmp = np.empty(d)
-    nrm = np.empty(d)
-    dg = np.empty(m)
-    d2g = np.empty((m, m))
-    dxi = np.empty((d - 1, m))
-    dn = np.empty((d, m))
-    N = np.empty(nn)
-    dN = np.empty((nn, d - 1))
-    d2N = np.empty((nn, d - 1, d - 1))
-    xe = np.empty((nn, d))
+    xi, xmp, nrm, dg, d2g, dxi, dn, N, dN, d2N, xe = _pair_buffers(d, nn)
     for i in range(nm):
         out_lam[i] = 0.0
         out_pi[i] = 0.0
@@ -283,17 +282,7 @@ def constraint_rows(xs, xm, Ws, Wm, mX, mfacets, nodes, pfacet, active, fluid, l
     nn = mfacets.shape[1]
     kind = cg.facet_kind(d, nn)
     m = d * (nn + 1)
-    xi = np.empty(d - 1)
-    xmp = np.empty(d)
-    nrm = np.empty(d)
-    dg = np.empty(m)
-    d2g = np.empty((m, m))
-    dxi = np.empty((d - 1, m))
-    dn = np.empty((d, m))
-    N = np.empty(nn)
-    dN = np.empty((nn, d - 1))
-    d2N = np.empty((nn, d - 1, d - 1))
-    xe = np.empty((nn, d))
+    xi, xmp, nrm, dg, d2g, dxi, dn, N, dN, d2N, xe = _pair_buffers(d, nn)
     Xe = np.empty((nn, d))
     t = np.empty((d - 1, d))
     T = np.empty((d - 1, d))
@@ -391,17 +380,7 @@ def nts_terms(xs, xm, mX, mfacets, nodes, pfacet, lam, pi, A, Nn, dt, ru, dru_dx
     nn = mfacets.shape[1]
     kind = cg.facet_kind(d, nn)
     m = d * (nn + 1)
-    xi = np.empty(d - 1)
-    xmp = np.empty(d)
-    nrm = np.empty(d)
-    dg = np.empty(m)
-    d2g = np.empty((m, m))
-    dxi = np.empty((d - 1, m))
-    dn = np.empty((d, m))
-    N = np.empty(nn)
-    dN = np.empty((nn, d - 1))
-    d2N = np.empty((nn, d - 1, d - 1))
-    xe = np.empty((nn, d))
+    xi, xmp, nrm, dg, d2g, dxi, dn, N, dN, d2N, xe = _pair_buffers(d, nn)
     Xe = np.empty((nn, d))
     T = np.empty((d - 1, d))
     Aref = np.empty(d)

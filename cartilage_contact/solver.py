@@ -286,7 +286,13 @@ class BlockSystem:
         self._ref = norms if it == 0 else np.maximum(self._ref, norms)
         self.block_norms.append(norms)
         settled = self.constraint is None or not self.constraint.active_changed
-        if settled and np.all((norms <= self.rtol * self._ref) | (norms <= self.atol)):
+        small = np.all((norms <= self.rtol * self._ref) | (norms <= self.atol))
+        if small and not settled and getattr(self.constraint, "correct_frozen", lambda: False)():
+            # converged on a frozen active set that breaks the contact conditions: corrected; the residual
+            # at this point with the corrected set drives the next iteration
+            self.residual(snes, snes.getSolution(), snes.getFunction()[0])
+            return PETSc.SNES.ConvergedReason.ITERATING
+        if settled and small:
             return (PETSc.SNES.ConvergedReason.CONVERGED_FNORM_ABS if it == 0
                     else PETSc.SNES.ConvergedReason.CONVERGED_FNORM_RELATIVE)
         if it >= self.max_it:

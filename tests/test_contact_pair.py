@@ -75,9 +75,9 @@ def nudged_pair_state(method, kinematics):
     return model
 
 
-@pytest.mark.parametrize("method,kinematics", [("proposed", "large"), ("nts", "large"), ("proposed", "small_strain")])
-def test_pair_tangent_matches_finite_differences(method, kinematics):
-    model = nudged_pair_state(method, kinematics)
+def assert_pair_tangent(model, label):
+    """The assembled Jacobian's columns of the pair's unknowns (surface u, W; multipliers) against central
+    differences of the residual, at the model's current state (the active set must not switch)."""
     con, system = model.contact, model.system
     x = system.functions_to_vector(system.x.duplicate())
     J = assembled_jacobian(system, x)
@@ -89,8 +89,13 @@ def test_pair_tangent_matches_finite_differences(method, kinematics):
     assert np.array_equal(con.active, active), "the finite differences must not switch the active set"
     Jc = J[:, cols]
     err = np.abs(Jc - Jfd).max() / np.abs(Jc).max()
-    print(f"pair {method}/{kinematics}: max |J - J_fd| / max |J| = {err:.2e} over {len(cols)} columns")
+    print(f"{label}: max |J - J_fd| / max |J| = {err:.2e} over {len(cols)} columns, {active.sum()} active")
     assert err <= 1e-6
+
+
+@pytest.mark.parametrize("method,kinematics", [("proposed", "large"), ("nts", "large"), ("proposed", "small_strain")])
+def test_pair_tangent_matches_finite_differences(method, kinematics):
+    assert_pair_tangent(nudged_pair_state(method, kinematics), f"pair {method}/{kinematics}")
 
 
 def test_biphasic_patch_test_matches_single_slab():

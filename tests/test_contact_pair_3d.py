@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from conftest import TOP, assert_histories_agree, changed_scene, histories_on_1_and_2_ranks
-from test_contact_rigid import assembled_jacobian, fd_jacobian
+from test_contact_pair import assert_pair_tangent
 
 from cartilage_contact import contact_geometry as cg, pair_kernels as pk
 from cartilage_contact.run import run
@@ -65,22 +65,6 @@ def nudged(sc, seed=3):
     return model
 
 
-def assert_fd(model, label):
-    con, system = model.contact, model.system
-    x = system.functions_to_vector(system.x.duplicate())
-    J = assembled_jacobian(system, x)
-    active = con.active.copy()
-    assert active[con.owned_nodes].sum() >= 3
-    cols = np.unique(np.concatenate([con.u_s.ravel(), con.u_m.ravel(), con.w_s.ravel(), con.w_m.ravel(),
-                                     system.n_bulk + np.arange(con.n_local)]))
-    Jfd = fd_jacobian(system, x, cols, eps=1e-7)
-    assert np.array_equal(con.active, active), "the finite differences must not switch the active set"
-    Jc = J[:, cols]
-    err = np.abs(Jc - Jfd).max() / np.abs(Jc).max()
-    print(f"{label}: max |J - J_fd| / max |J| = {err:.2e} over {len(cols)} columns, {active.sum()} active")
-    assert err <= 1e-6
-
-
 NEO = {"model": "neo_hookean", "E": 1.0, "nu": 0.3}
 
 
@@ -91,7 +75,7 @@ def test_pair_tangent_3d_sliding_state(method):
                                    "bodies.upper.solid": NEO, "time.segments": [{"end": 1.0, "steps": 1}]})
     sc["boundary"] = [b for b in sc["boundary"] if not b["name"].startswith("upper_")] + [
         {"name": "upper_top", "type": "displacement", "value": [0.06, 0.04, -0.02], "amplitude": [[0.0, 1.0]]}]
-    assert_fd(nudged(sc), f"3D pair {method}, sliding")
+    assert_pair_tangent(nudged(sc), f"3D pair {method}, sliding")
 
 
 def joint_3d_coarse(method="proposed", **changes):
@@ -107,7 +91,7 @@ def test_pair_tangent_3d_curved_state():
     sc = joint_3d_coarse(**{"time.segments": [{"end": 0.01, "steps": 1}]})
     sc["boundary"] = [b for b in sc["boundary"] if b["name"] == "lower_bottom"] + [
         {"name": "upper_top", "type": "displacement", "value": [0.1, 0.05, -0.12], "amplitude": [[0.0, 1.0]]}]
-    assert_fd(nudged(sc), "3D pair proposed, curved condyle")
+    assert_pair_tangent(nudged(sc), "3D pair proposed, curved condyle")
 
 
 # ---------------------------------------------------------------------------- kernels on triangle faces
