@@ -399,45 +399,44 @@ class RigidContact:
         gd = self.gdim
         dt = float(self.dt.value)
         r, dr_dlam, dr_dx, dr_dd = self._kernel_out
-        keep_u, keep_w = self._keep_u, self._keep_w
         ADD = PETSc.InsertMode.ADD_VALUES
-        for e in range(len(s.facets)):
-            nodes = s.facets[e]
-            ru = self.u_global[nodes].reshape(-1)
-            kr = keep_u[nodes].reshape(-1)
-            A00.setValues(ru, ru, (dr_dx[e].reshape(2 * gd, 2 * gd) * kr[:, None]), addv=ADD)
-            B.setValues(ru, self.lam_index[nodes], dr_dlam[e].reshape(2 * gd, 2) * kr[:, None], addv=ADD)
-            B.setValues(ru, self.d_index, dr_dd[e].reshape(2 * gd, gd) * kr[:, None], addv=ADD)
-            rw = self.w_global[nodes].reshape(-1)
-            kw = keep_w[nodes].reshape(-1)
-            B.setValues(rw, self.pi_index[nodes], dt * self.fluid_block[e].reshape(2 * gd, 2) * kw[:, None],
-                        addv=ADD)
-            # obstacle force rows: d(sum r)/d(x, lam, d)
+        IT = PETSc.IntType
+        F = s.facets
+        nf = len(F)
+        if nf:
+            ru = self.u_global[F].reshape(nf, 2 * gd)
+            kr = self._keep_u[F].reshape(nf, 2 * gd)[:, :, None]
+            _rcv(A00, ru, ru, dr_dx.reshape(nf, 2 * gd, 2 * gd) * kr, addv=ADD)
+            _rcv(B, ru, self.lam_index[F], dr_dlam.reshape(nf, 2 * gd, 2) * kr, addv=ADD)
+            d_cols = np.broadcast_to(self.d_index, (nf, gd)).astype(IT)
+            _rcv(B, ru, d_cols, dr_dd.reshape(nf, 2 * gd, gd) * kr, addv=ADD)
+            rw = self.w_global[F].reshape(nf, 2 * gd)
+            kw = self._keep_w[F].reshape(nf, 2 * gd)[:, :, None]
+            _rcv(B, rw, self.pi_index[F], dt * self.fluid_block.reshape(nf, 2 * gd, 2) * kw, addv=ADD)
+            # obstacle force rows: d(sum of the facet forces)/d(x, lambda, d); explicit zeros keep the pattern
             fc = self.force_components()
             for i in range(gd):
-                if fc[i]:
-                    # sum over the facet's nodes k of d r_{k,i}
-                    C.setValues([self.d_index[i]], ru, dr_dx[e][:, i].sum(axis=0).reshape(1, 2 * gd), addv=ADD)
-                    Z.setValues([self.d_index[i]], self.lam_index[nodes], dr_dlam[e][:, i].sum(axis=0).reshape(1, 2),
-                                addv=ADD)
-                    Z.setValues([self.d_index[i]], self.d_index, dr_dd[e][:, i].sum(axis=0).reshape(1, gd), addv=ADD)
-                else:   # keep the pattern fixed
-                    C.setValues([self.d_index[i]], ru, np.zeros((1, 2 * gd)), addv=ADD)
-                    Z.setValues([self.d_index[i]], self.lam_index[nodes], np.zeros((1, 2)), addv=ADD)
+                on = 1.0 if fc[i] else 0.0
+                row = np.full((nf, 1), self.d_index[i], dtype=IT)
+                _rcv(C, row, ru, on * dr_dx[:, :, i].sum(axis=1).reshape(nf, 1, 2 * gd), addv=ADD)
+                _rcv(Z, row, self.lam_index[F], on * dr_dlam[:, :, i].sum(axis=1).reshape(nf, 1, 2), addv=ADD)
+                _rcv(Z, row, d_cols, on * dr_dd[:, :, i].sum(axis=1).reshape(nf, 1, gd), addv=ADD)
         k = s.n_owned
-        x, d = self.state["x"], self.state["d"]
-        og = self.obstacle(x[:k], d) if k else None
-        A = s.area[:k]
-        for j in range(k):
-            lj, pj = self.lam_index[j], self.pi_index[j]
-            act = self.active[j]
-            n = og.normal[j]
-            C.setValues([lj], self.u_global[j], (A[j] * n if act else 0 * n), addv=ADD)   # columns of Dirichlet dofs keep their values
-            Z.setValues([lj], [lj], [0.0 if act else A[j] / self.c_n], addv=ADD)
-            Z.setValues([lj], self.d_index, (-A[j] * n if act else 0 * n), addv=ADD)
-            flux_row = act and self.fluid
-            C.setValues([pj], self.w_global[j], (dt * A[j] * s.N[j] if flux_row else 0 * n), addv=ADD)
-            Z.setValues([pj], [pj], [0.0 if flux_row else dt * A[j]], addv=ADD)
+        if k:
+            x, d = self.state["x"], self.state["d"]
+            n = self.obstacle(x[:k], d).normal
+            A = s.area[:k]
+            act = self.active[:k]
+            flux = act & self.fluid
+            lam_rows, pi_rows = self.lam_index[:k, None], self.pi_index[:k, None]
+            # columns of Dirichlet dofs keep their values (the bulk rows are fixed)
+            _rcv(C, lam_rows, self.u_global[:k], (np.where(act, A, 0.0)[:, None] * n)[:, None, :], addv=ADD)
+            _rcv(Z, lam_rows, lam_rows, np.where(act, 0.0, A / self.c_n)[:, None, None], addv=ADD)
+            _rcv(Z, lam_rows, np.broadcast_to(self.d_index, (k, gd)).astype(IT),
+                           (-np.where(act, A, 0.0)[:, None] * n)[:, None, :], addv=ADD)
+            _rcv(C, pi_rows, self.w_global[:k], (np.where(flux, dt * A, 0.0)[:, None] * s.N[:k])[:, None, :],
+                           addv=ADD)
+            _rcv(Z, pi_rows, pi_rows, np.where(flux, 0.0, dt * A)[:, None, None], addv=ADD)
         if self.comm.rank == 0:
             fc = self.force_components()
             for i in range(gd):
@@ -481,6 +480,13 @@ class RigidContact:
         slave_side_2d(s.facets, x, values, q.normal.reshape(len(s.facets), -1, self.gdim),
                       q.d2g_dx2.reshape(len(s.facets), -1, self.gdim, self.gdim), self.gw, self.gN, r, *dummy)
         return -self.comm.allreduce(r.sum(axis=(0, 1)))
+
+
+def _rcv(M, R, C, V, addv=None):
+    """M.setValuesRCV with the C-contiguous arrays PETSc needs."""
+    IT = PETSc.IntType
+    M.setValuesRCV(np.ascontiguousarray(R, dtype=IT), np.ascontiguousarray(C, dtype=IT), np.ascontiguousarray(V),
+                   addv=addv)
 
 
 def profile_columns(gdim):

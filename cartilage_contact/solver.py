@@ -106,12 +106,12 @@ class BlockSystem:
 
         u_global, w_global = to_global(0), to_global(1)     # local unrolled dofs of u / W -> global rows
         con.bind(u_global, w_global)
-        # rows that contact couples across bodies get room for their new entries: inserting beyond a row's
-        # preallocation makes PETSc copy the whole matrix, once per overflowing row
+        # the multiplier blocks are preallocated per row (the rows the contact couples get room); the bulk
+        # block's contact entries go through _ContactStiffness (see there)
         rows, extra, z_row = con.coupling()
         r0, r1 = self.A00.getOwnershipRange()
         rows = np.unique(rows[(rows >= r0) & (rows < r1)]) - r0
-        self.A00 = _with_room(self.A00, self._assembled_pattern(), rows, extra)
+        self.K_c = _ContactStiffness(self.A00)
         room = np.zeros(n_b, dtype=PETSc.IntType)
         room[rows] = extra
         self.B = _aij(comm, n_b, n_z, np.maximum(room, 1))
@@ -121,12 +121,6 @@ class BlockSystem:
         self.A = PETSc.Mat().createNest([[self.A00, self.B], [self.C, self.Z]], comm=comm)
         self.x = PETSc.Vec().createMPI((n_b + n_z, PETSc.DECIDE), comm=comm)
         self.b = self.x.duplicate()
-
-    def _assembled_pattern(self):
-        """The bulk Jacobian assembled once (its values do not matter): its CSR structure."""
-        assemble_matrix_block(self.A00, self.J, bcs=self.bcs, diagonal=1.0)
-        self.A00.assemble()
-        return self.A00.getValuesCSR()
 
     # ---- vector <-> Functions
     def _scatter_to_functions(self, x):
@@ -210,7 +204,8 @@ class BlockSystem:
             t1 = time.perf_counter()
             for M in (self.B, self.C, self.Z):
                 M.zeroEntries()
-            self.constraint.jacobian(self.A00, self.B, self.C, self.Z)
+            self.constraint.jacobian(self.K_c, self.B, self.C, self.Z)
+            self.K_c.add_to_matrix()
             for M in (self.A00, self.B, self.C, self.Z):
                 M.assemble()
             self.A.assemble()
@@ -223,10 +218,15 @@ class BlockSystem:
             moved = getattr(self, "_factored_active", None)
             moved = moved is None or moved.shape != active.shape or bool(np.any(moved != active))
             moved = bool(self.A.getComm().tompi4py().allreduce(int(moved)))
-            if nnz != getattr(self, "_nnz", None) or moved:
+            pc = self.snes.getKSP().getPC()
+            if nnz != getattr(self, "_nnz", None):
                 if getattr(self, "_nnz", None) is not None:
-                    self.snes.getKSP().getPC().reset()
+                    pc.reset()                       # new pattern: symbolic analysis and factorization
                 self._nnz = nnz
+                self._factored_active = active.copy()
+            elif moved and pc.getOperators()[0].handle:
+                pc.setReusePreconditioner(False)     # same pattern: a numeric refactorization now
+                pc.setUp()
                 self._factored_active = active.copy()
             self.timers.add("contact", time.perf_counter() - t1)
 
@@ -342,29 +342,58 @@ def _aij(comm, rows, cols, nnz):
     return M
 
 
-def _with_room(A, csr, rows, extra):
-    """A copy of the (assembled) AIJ matrix A with its pattern, its local-to-global map, and `extra` more
-    preallocated entries (diagonal and off-diagonal part each) in the local rows `rows`."""
-    ai, aj, _ = csr
-    comm = A.getComm()
-    r0, r1 = A.getOwnershipRange()
-    c0, c1 = A.getOwnershipRangeColumn()
-    n, N = r1 - r0, A.getSize()[1]
-    row_of = np.repeat(np.arange(n), np.diff(ai))
-    inside = (aj >= c0) & (aj < c1)
-    d_nnz = np.bincount(row_of[inside], minlength=n)
-    o_nnz = np.bincount(row_of[~inside], minlength=n)
-    d_nnz[rows] += extra
-    o_nnz[rows] += extra
-    d_nnz = np.minimum(d_nnz, c1 - c0).astype(PETSc.IntType)
-    o_nnz = np.minimum(o_nnz, N - (c1 - c0)).astype(PETSc.IntType)
-    B = PETSc.Mat().createAIJ(A.getSizes(), nnz=(d_nnz, o_nnz if comm.size > 1 else 0), comm=comm)
-    B.setLGMap(*A.getLGMap())
-    B.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, False)
-    B.setValuesCSR(ai, aj, np.zeros(len(aj)))
-    B.assemble()
-    A.destroy()
-    return B
+class _ContactStiffness:
+    """Collects the contact plug-in's bulk-block entries (it calls setValuesRCV on this as on a Mat) and adds
+    them to the bulk matrix A. While their pattern is the one already merged into A they are inserted
+    directly; a new pattern (new pairs while sliding) is first merged as a matrix of its own (COO
+    preallocation, MatAXPY with a different pattern: one O(nnz) rebuild), because entries inserted beyond a
+    row's preallocation make PETSc copy the whole matrix, once per overflowing row."""
+
+    def __init__(self, A):
+        self.A = A
+        self.lgmaps = A.getLGMap()
+        self.blocks = []
+        self.signature = None
+
+    def setValuesRCV(self, R, C, V, addv=None):
+        self.blocks.append((np.ascontiguousarray(R, dtype=PETSc.IntType), np.ascontiguousarray(C, dtype=PETSc.IntType),
+                            np.ascontiguousarray(V, dtype=PETSc.ScalarType)))
+
+    def add_to_matrix(self):
+        A, blocks = self.A, self.blocks
+        self.blocks = []
+        if not blocks:
+            return
+        rows = np.concatenate([np.repeat(R[:, :, None], C.shape[1], axis=2).ravel() for R, C, _ in blocks])
+        cols = np.concatenate([np.repeat(C[:, None, :], R.shape[1], axis=1).ravel() for R, C, _ in blocks])
+        n = A.getSize()[1]
+        keys = np.unique(rows.astype(np.int64) * n + cols)
+        signature = (len(keys), hash(keys.tobytes()))
+        if signature == self.signature:
+            for R, C, V in blocks:
+                A.setValuesRCV(R, C, V, addv=PETSc.InsertMode.ADD_VALUES)
+            return
+        comm = A.getComm()
+        P = PETSc.Mat().create(comm=comm)         # MATPREALLOCATOR: counts the entries (any rank's rows)
+        P.setSizes(A.getSizes())
+        P.setType(PETSc.Mat.Type.PREALLOCATOR)
+        P.setUp()
+        K = PETSc.Mat().create(comm=comm)
+        K.setSizes(A.getSizes())
+        K.setType(PETSc.Mat.Type.AIJ)
+        for M in (P, K):
+            if M is K:
+                P.preallocatorPreallocate(K, fill=True)
+            for R, C, V in blocks:
+                M.setValuesRCV(R, C, V, addv=PETSc.InsertMode.ADD_VALUES)
+            M.assemble()
+        P.destroy()
+        A.assemble()
+        A.axpy(1.0, K, structure=PETSc.Mat.Structure.DIFFERENT_NONZERO_PATTERN)
+        A.setLGMap(*self.lgmaps)          # the merged matrix keeps the bulk assembly's local numbering
+        A.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, False)
+        K.destroy()
+        self.signature = signature
 
 
 def convergence_rate(norms):
