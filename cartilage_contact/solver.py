@@ -68,6 +68,7 @@ class BlockSystem:
         else:
             self._make_nest(constraint)
         self.matrix_key = None      # linear systems: reassemble only when this changes
+        self._pc_reset = True       # the PC has not been set up since it was created or reset
         self._assembled_key = object()
         self.norms = []
         self.block_norms = []
@@ -224,10 +225,12 @@ class BlockSystem:
                     pc.reset()                       # new pattern: symbolic analysis and factorization
                 self._nnz = nnz
                 self._factored_active = active.copy()
-            elif moved and pc.getOperators()[0].handle:
+            elif moved and not self._pc_reset:
                 pc.setReusePreconditioner(False)     # same pattern: a numeric refactorization now
                 pc.setUp()
                 self._factored_active = active.copy()
+            # a reset PC is set up by the coming linear solve; from then on it can be refactored here
+            self._pc_reset = False
             self.timers.add("contact", time.perf_counter() - t1)
 
     # ---- SNES set-up
@@ -323,6 +326,7 @@ class BlockSystem:
         else:
             # a failed factorization leaves the PC failed: start the retried (shorter) step from a clean LU
             self.snes.getKSP().getPC().reset()
+            self._pc_reset = True
         return ok, self.snes.getIterationNumber(), list(self.norms), reason
 
     def destroy(self):
