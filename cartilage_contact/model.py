@@ -302,10 +302,16 @@ def build_model(sc, comm=MPI.COMM_WORLD, timers=None):
     residuals, r_int = physics.bulk_residuals(state, bodies, small, loads, fluid)
     unknowns = [state.u, state.W, state.p]
     jac = physics.jacobian_blocks(residuals, unknowns)
+    zero = fem.Constant(tm.mesh, 0.0)
     if no_fluid["p"] and jac[2][2] is None:     # p = 0 rows of elastic bodies need a (zero) diagonal block
         Q = spaces.Q
-        zero = fem.Constant(tm.mesh, 0.0)
         jac[2][2] = zero * ufl.TrialFunction(Q) * ufl.TestFunction(Q) * ufl.dx
+    if no_fluid["W"] and jac[1][1] is not None:
+        # the Darcy block lives on the fluid regions only: without this zero term over every cell, the unit
+        # diagonal of the W = 0 rows of elastic bodies falls outside the matrix pattern, and inserting it
+        # costs PETSc a copy of the whole matrix per row (137 s for a 200k-dof 3D joint)
+        dx = physics.measures(tm.mesh, sc["formulation"]["elements"], cell_tags=tm.cell_tags)[0]
+        jac[1][1] = jac[1][1] + zero * ufl.inner(ufl.TrialFunction(spaces.W), ufl.TestFunction(spaces.W)) * dx
     contact = _contact(sc, tm, spaces, state, bc_fields) if sc.get("contact") else None
     system = BlockSystem(residuals, jac, unknowns, bcs, linear=small, options=sc["solver"], timers=timers,
                          constraint=contact)
