@@ -226,8 +226,10 @@ class BlockSystem:
                 self._nnz = nnz
                 self._factored_active = active.copy()
             elif moved and not self._pc_reset:
+                self.timers.add("contact", time.perf_counter() - t1)
                 pc.setReusePreconditioner(False)     # same pattern: a numeric refactorization now
-                pc.setUp()
+                pc.setUp()                           # (linear-solve time, not contact time)
+                t1 = time.perf_counter()
                 self._factored_active = active.copy()
             # a reset PC is set up by the coming linear solve; from then on it can be refactored here
             self._pc_reset = False
