@@ -368,14 +368,15 @@ class _ContactStiffness:
     def add_to_matrix(self):
         A, blocks = self.A, self.blocks
         self.blocks = []
-        if not blocks:
-            return
-        rows = np.concatenate([np.repeat(R[:, :, None], C.shape[1], axis=2).ravel() for R, C, _ in blocks])
-        cols = np.concatenate([np.repeat(C[:, None, :], R.shape[1], axis=1).ravel() for R, C, _ in blocks])
+        IT = PETSc.IntType
+        rows = np.concatenate([np.repeat(R[:, :, None], C.shape[1], axis=2).ravel() for R, C, _ in blocks] or [np.zeros(0, IT)])
+        cols = np.concatenate([np.repeat(C[:, None, :], R.shape[1], axis=1).ravel() for R, C, _ in blocks] or [np.zeros(0, IT)])
         n = A.getSize()[1]
         keys = np.unique(rows.astype(np.int64) * n + cols)
         signature = (len(keys), hash(keys.tobytes()))
-        if signature == self.signature:
+        # every rank takes the same branch (the merge is collective), new if any rank's pattern is new
+        new_pattern = bool(A.getComm().tompi4py().allreduce(int(signature != self.signature)))
+        if not new_pattern:
             for R, C, V in blocks:
                 A.setValuesRCV(R, C, V, addv=PETSc.InsertMode.ADD_VALUES)
             return
