@@ -306,7 +306,8 @@ def build_model(sc, comm=MPI.COMM_WORLD, timers=None):
     if no_fluid["p"] and jac[2][2] is None:     # p = 0 rows of elastic bodies need a (zero) diagonal block
         Q = spaces.Q
         jac[2][2] = zero * ufl.TrialFunction(Q) * ufl.TestFunction(Q) * ufl.dx
-    if no_fluid["W"] and jac[1][1] is not None:
+    some_fluid = any(b["permeability"]["model"] != "none" for b in sc["bodies"].values())
+    if no_fluid["W"] and some_fluid and jac[1][1] is not None:   # (without fluid the W form spans every cell)
         # the Darcy block lives on the fluid regions only: without this zero term over every cell, the unit
         # diagonal of the W = 0 rows of elastic bodies falls outside the matrix pattern, and inserting it
         # costs PETSc a copy of the whole matrix per row (137 s for a 200k-dof 3D joint)
