@@ -86,14 +86,10 @@ def _confined_pair_bcs(top):
 # ------------------------------------------------------------------------------------------- oracles
 
 def _creep_error(res, sc):
-    """max over the steps of |settlement - Terzaghi| / (p0 H / HA)."""
-    mat = sc["bodies"]["cartilage"]
-    HA_ = analytic.aggregate_modulus(mat["solid"]["E"], mat["solid"]["nu"])
-    k, H = mat["permeability"]["k"], sc["mesh"]["thickness"]
-    p0 = [b for b in sc["boundary"] if b["name"] == "top"][0]["value"]
-    t = np.array([r["time"] for r in res.history])
-    u = -np.array([r["top_uy"] for r in res.history])
-    return float(np.max(np.abs(u - analytic.confined_creep_displacement(t, H, HA_, k, p0))) / (p0 * H / HA_))
+    """max over the steps of |settlement - Terzaghi| / (p0 H / HA) (the benchmarks' measure)."""
+    from cartilage_contact.bench import creep_error
+
+    return creep_error(res, sc)
 
 
 def backward_euler_creep_settlement(dts, H, HA_, k, p0, n_modes=200000):
