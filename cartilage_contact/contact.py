@@ -72,11 +72,12 @@ class SlaveSurface:
     node_offset: int
 
 
-def slave_surface(tm, V, name):
+def owned_facets(tm, V, name):
+    """The facets of the named group that belong to this rank's owned cells (each facet integrated once, by
+    the rank owning its cell): a list of (local block dofs of the facet's nodes in the facet's reference order,
+    centre of its cell (mm)), and the dof coordinates (n, gdim) of V."""
     msh = tm.mesh
     tdim, gdim = msh.topology.dim, msh.geometry.dim
-    if gdim != 2:
-        raise NotImplementedError("rigid contact is 2D (plane strain) for now; 3D facets come with issue 8")
     msh.topology.create_connectivity(tdim - 1, tdim)
     msh.topology.create_connectivity(tdim, tdim - 1)
     f2c = msh.topology.connectivity(tdim - 1, tdim)
@@ -87,12 +88,20 @@ def slave_surface(tm, V, name):
     facets = []
     for f in tm.facets(name):
         c = f2c.links(f)[0]
-        if c >= n_owned_cells:          # each facet integrated once: by the rank owning its cell
+        if c >= n_owned_cells:
             continue
         lf = int(np.flatnonzero(c2f.links(c) == f)[0])
-        dofs = V.dofmap.cell_dofs(c)[layout.entity_closure_dofs(tdim - 1, lf)]
-        centre = x_dofs[V.dofmap.cell_dofs(c)].mean(axis=0)
-        facets.append((dofs, centre))
+        cell_dofs = V.dofmap.cell_dofs(c)
+        facets.append((cell_dofs[layout.entity_closure_dofs(tdim - 1, lf)], x_dofs[cell_dofs].mean(axis=0)))
+    return facets, x_dofs
+
+
+def slave_surface(tm, V, name):
+    msh = tm.mesh
+    gdim = msh.geometry.dim
+    if gdim != 2:
+        raise NotImplementedError("rigid contact is 2D (plane strain) for now; 3D facets come with issue 8")
+    facets, x_dofs = owned_facets(tm, V, name)
     nodes = np.unique(np.concatenate([d for d, _ in facets])) if facets else np.zeros(0, dtype=np.int32)
     where = {int(d): i for i, d in enumerate(nodes)}
     fac = np.array([[where[int(d)] for d in dofs] for dofs, _ in facets], dtype=np.int64).reshape(-1, 2)

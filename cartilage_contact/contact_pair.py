@@ -34,6 +34,7 @@ from petsc4py import PETSc
 
 from cartilage_contact import contact_geometry as cg
 from cartilage_contact import pair_kernels as pk
+from cartilage_contact.contact import owned_facets
 
 ADD = PETSc.InsertMode.ADD_VALUES
 CYCLIC_QUAD = [0, 1, 3, 2]        # basix quadrilateral vertex order -> contact_geometry's cyclic order
@@ -77,28 +78,16 @@ class GlobalSurface:
 def global_surface(tm, V, name):
     msh = tm.mesh
     comm = msh.comm
-    tdim, gdim = msh.topology.dim, msh.geometry.dim
-    msh.topology.create_connectivity(tdim - 1, tdim)
-    msh.topology.create_connectivity(tdim, tdim - 1)
-    f2c = msh.topology.connectivity(tdim - 1, tdim)
-    c2f = msh.topology.connectivity(tdim, tdim - 1)
-    n_owned_cells = msh.topology.index_map(tdim).size_local
+    gdim = msh.geometry.dim
     imap = V.dofmap.index_map
-    layout = V.dofmap.dof_layout
-    xdof = V.tabulate_dof_coordinates()[:, :gdim]
     gl = imap.local_to_global(np.arange(imap.size_local + imap.num_ghosts, dtype=np.int32))
     # each rank lists the facets of its owned cells by the global numbers of their nodes
+    facets_here, xdof = owned_facets(tm, V, name)
     rows = []
-    for f in tm.facets(name):
-        c = f2c.links(f)[0]
-        if c >= n_owned_cells:
-            continue
-        lf = int(np.flatnonzero(c2f.links(c) == f)[0])
-        cell_dofs = V.dofmap.cell_dofs(c)
-        dofs = cell_dofs[layout.entity_closure_dofs(tdim - 1, lf)]
+    for dofs, centre in facets_here:
         if len(dofs) == 4:
             dofs = dofs[CYCLIC_QUAD]
-        rows.append((gl[dofs], xdof[dofs], xdof[cell_dofs].mean(axis=0), comm.rank))
+        rows.append((gl[dofs], xdof[dofs], centre, comm.rank))
     allrows = [r for part in comm.allgather(rows) for r in part]
     if not allrows:
         raise ValueError(f"contact surface {name!r} has no facets")
@@ -291,14 +280,15 @@ class ContactPair:
         pi = z_full[self.pi_index] if self.fluid else np.zeros(len(s.X))
         proj = self._project(xs, xm, m.facets, self.previous_facet)
         self.previous_facet = proj.facet.copy()
-        area = np.zeros(len(s.X))
-        darea = np.zeros((len(s.facets), s.facets.shape[1], s.facets.shape[1] * self.gdim))
-        pk.tributary_areas(xs, s.facets, *self.rules[s.kind], area, darea)
-        geo = {"xs": xs, "xm": xm, "lam": lam, "pi": pi, "proj": proj, "stretch": area / s.area,
-               "darea": darea, "off": off_surface(proj, xs, m, xm)}
-        if self.fluid:
+        geo = {"xs": xs, "xm": xm, "lam": lam, "pi": pi, "proj": proj, "off": off_surface(proj, xs, m, xm),
+               "stretch": np.ones(len(s.X))}
+        if self.fluid:       # the flux rows: fluxes per current area need the slave surface's stretch
             geo["Ws"] = s.gather(W, comm)
             geo["Wm"] = m.gather(W, comm)
+            area = np.zeros(len(s.X))
+            darea = np.zeros((len(s.facets), s.facets.shape[1], s.facets.shape[1] * self.gdim))
+            pk.tributary_areas(xs, s.facets, *self.rules[s.kind], area, darea)
+            geo.update(stretch=area / s.area, darea=darea)
         if self.method == "proposed":
             back = self._project(xm, xs, s.facets, self.previous_master_facet)
             self.previous_master_facet = back.facet.copy()

@@ -125,6 +125,22 @@ def _area_vector_xi(xe, t, d2N, dadxi):
     dadxi[1, 2] = x12[0] * t[1, 1] - x12[1] * t[1, 0]
 
 
+@numba.njit(cache=True)
+def _area_at(xe, dN, d2N, t, a, dadxi):
+    """Tangents t, area vector a and its xi-derivative dadxi of the facet xe at the point whose shape
+    derivatives are dN, d2N; returns |a|."""
+    _tangents(xe, dN, t)
+    na = _area_vector(t, a)
+    _area_vector_xi(xe, t, d2N, dadxi)
+    return na
+
+
+@numba.njit(cache=True)
+def _area_buffers(d, nn):
+    """Work arrays of _area_at for a facet of nn nodes in d dimensions: node coordinates, t, a, dadxi."""
+    return np.empty((nn, d)), np.empty((d - 1, d)), np.empty(d), np.empty((d - 1, d))
+
+
 # ------------------------------------------------------------------------------------------ facet integrals
 
 @numba.njit(cache=True)
@@ -283,14 +299,9 @@ def constraint_rows(xs, xm, Ws, Wm, mX, mfacets, nodes, pfacet, active, fluid, l
     kind = cg.facet_kind(d, nn)
     m = d * (nn + 1)
     xi, xmp, nrm, dg, d2g, dxi, dn, N, dN, d2N, xe = _pair_buffers(d, nn)
-    Xe = np.empty((nn, d))
-    t = np.empty((d - 1, d))
-    T = np.empty((d - 1, d))
-    a = np.empty(d)
-    Aref = np.empty(d)
+    _, t, a, dadxi = _area_buffers(d, nn)            # current master facet
+    Xe, T, Aref, dAdxi = _area_buffers(d, nn)        # reference master facet
     da = np.empty((d, nn, d))
-    dadxi = np.empty((d - 1, d))
-    dAdxi = np.empty((d - 1, d))
     Wxi = np.empty(d)
     for r in range(nodes.shape[0]):
         j = nodes[r]
@@ -316,13 +327,9 @@ def constraint_rows(xs, xm, Ws, Wm, mX, mfacets, nodes, pfacet, active, fluid, l
             res_pi[r] = dt * A[j] * pi[j]
             continue
         cg.shape_functions(kind, xi, N, dN, d2N)
-        _tangents(xe, dN, t)
-        na = _area_vector(t, a)
+        na = _area_at(xe, dN, d2N, t, a, dadxi)
         _area_vector_derivative(t, dN, da)
-        _area_vector_xi(xe, t, d2N, dadxi)
-        _tangents(Xe, dN, T)
-        _area_vector(T, Aref)
-        _area_vector_xi(Xe, T, d2N, dAdxi)
+        _area_at(Xe, dN, d2N, T, Aref, dAdxi)
         for c in range(d):
             Wxi[c] = 0.0
             for l in range(nn):
@@ -381,10 +388,7 @@ def nts_terms(xs, xm, mX, mfacets, nodes, pfacet, lam, pi, A, Nn, dt, ru, dru_dx
     kind = cg.facet_kind(d, nn)
     m = d * (nn + 1)
     xi, xmp, nrm, dg, d2g, dxi, dn, N, dN, d2N, xe = _pair_buffers(d, nn)
-    Xe = np.empty((nn, d))
-    T = np.empty((d - 1, d))
-    Aref = np.empty(d)
-    dAdxi = np.empty((d - 1, d))
+    Xe, T, Aref, dAdxi = _area_buffers(d, nn)        # reference master facet
     Nf = np.empty(d)
     dNf = np.empty((d - 1, d))
     for r in range(nodes.shape[0]):
@@ -412,9 +416,7 @@ def nts_terms(xs, xm, mX, mfacets, nodes, pfacet, lam, pi, A, Nn, dt, ru, dru_dx
             for p2 in range(m):
                 dru_dx[r, p, p2] = -lam[j] * A[j] * d2g[p, p2]
         # reference facet normal at xi and its xi-derivative: N_f = A / |A|, dN_f = (I - N_f N_f^T) dA / |A|
-        _tangents(Xe, dN, T)
-        nA = _area_vector(T, Aref)
-        _area_vector_xi(Xe, T, d2N, dAdxi)
+        nA = _area_at(Xe, dN, d2N, T, Aref, dAdxi)
         for c in range(d):
             Nf[c] = Aref[c] / nA
         for al in range(d - 1):

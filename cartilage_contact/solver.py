@@ -86,7 +86,8 @@ class BlockSystem:
         import dolfinx.cpp.la.petsc as cpp_petsc
 
         comm = self.A00.getComm()
-        # deformable pairs couple nodes of different bodies: their K_c entries lie outside the bulk pattern
+        # deformable pairs couple nodes of different bodies: their entries lie outside the bulk pattern
+        # (_ContactStiffness merges them; this only allows it)
         self.A00.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, False)
         n_b = self.x_bulk.getLocalSize()
         n_z = con.n_local
@@ -351,9 +352,9 @@ def _aij(comm, rows, cols, nnz):
 class _ContactStiffness:
     """Collects the contact plug-in's bulk-block entries (it calls setValuesRCV on this as on a Mat) and adds
     them to the bulk matrix A. While their pattern is the one already merged into A they are inserted
-    directly; a new pattern (new pairs while sliding) is first merged as a matrix of its own (COO
-    preallocation, MatAXPY with a different pattern: one O(nnz) rebuild), because entries inserted beyond a
-    row's preallocation make PETSc copy the whole matrix, once per overflowing row."""
+    directly; a new pattern (new pairs while sliding) is first merged as a matrix of its own (preallocated
+    exactly by a MATPREALLOCATOR pass, then MatAXPY with a different pattern: one O(nnz) rebuild), because
+    entries inserted beyond a row's preallocation make PETSc copy the whole matrix, once per overflowing row."""
 
     def __init__(self, A):
         self.A = A
