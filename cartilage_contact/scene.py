@@ -438,8 +438,14 @@ SCHEMA = Table(doc="the top level of a scene file",
                     default=1e-12, check="> 0"),
         "max_it": Key("integer", "Newton iterations per step", default=25, check=">= 1"),
         "max_cutbacks": Key("integer", "step halvings before giving up", default=8, check=">= 0"),
-        "linear_solver": Key("string", "direct (LU) linear solver", default="mumps", allowed={
-            "mumps": "MUMPS", "superlu_dist": "SuperLU_DIST", "petsc": "PETSc's own LU (serial runs)"}),
+        "linear_solver": Key("string", "linear solver of the Newton iterations", default="mumps", allowed={
+            "mumps": "MUMPS (direct LU)", "superlu_dist": "SuperLU_DIST (direct LU)",
+            "petsc": "PETSc's own LU (serial runs)",
+            "iterative": "FGMRES with a block preconditioner: Schur-complement fieldsplit over (u, W) | (p, "
+                         "contact multipliers), GAMG on u, Jacobi on W, block-Jacobi ILU(0) on the Schur "
+                         "complement (selfp); memory grows with the matrix, not its factors: for 3D beyond LU "
+                         "(options under fieldsplit_uw_fieldsplit_u_, fieldsplit_uw_fieldsplit_w_, "
+                         "fieldsplit_dual_ in solver.petsc_options)"}),
         "petsc_options": Key("string[]", "extra PETSc options for the Newton solver and its linear solver, "
                              "\"name=value\" each, without the leading dash (e.g. \"ksp_type=gmres\", "
                              "\"pc_type=bjacobi\", \"ksp_monitor=\"); applied after the defaults, so they override "

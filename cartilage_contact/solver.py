@@ -19,7 +19,25 @@ from dolfinx.fem.petsc import (assemble_matrix_block, assemble_vector_block, cre
                                create_vector_block)
 from petsc4py import PETSc
 
-LINEAR_SOLVERS = {"mumps": "mumps", "superlu_dist": "superlu_dist", "petsc": "petsc"}
+LINEAR_SOLVERS = {"mumps": "mumps", "superlu_dist": "superlu_dist", "petsc": "petsc", "iterative": None}
+
+# The iterative option: FGMRES on the Jacobian (as one AIJ matrix), preconditioned by a Schur-complement
+# fieldsplit over the primal unknowns (u, W) and the constraint-like ones (p and the contact multipliers):
+# the u-W-p bulk block is itself a saddle point (zero p-p block), so the split is (u, W) | (p, lambda, pi),
+# not bulk | multipliers. (u, W): one multiplicative sweep, GAMG on u (rigid-body near-null space) then
+# Jacobi on W (a weighted mass matrix); Schur complement: selfp (A11 - A10 diag(A00)^-1 A01, an AIJ matrix)
+# with block-Jacobi ILU(0). Every option can be overridden through solver.petsc_options.
+ITERATIVE_OPTIONS = {
+    "ksp_type": "fgmres", "ksp_rtol": 1e-8, "ksp_atol": 1e-50, "ksp_max_it": 1000, "ksp_gmres_restart": 200,
+    "pc_type": "fieldsplit", "pc_fieldsplit_type": "schur", "pc_fieldsplit_schur_fact_type": "full",
+    "pc_fieldsplit_schur_precondition": "selfp",
+    "fieldsplit_uw_ksp_type": "preonly", "fieldsplit_uw_pc_type": "fieldsplit",
+    "fieldsplit_uw_pc_fieldsplit_type": "multiplicative",
+    "fieldsplit_uw_fieldsplit_u_ksp_type": "preonly", "fieldsplit_uw_fieldsplit_u_pc_type": "gamg",
+    "fieldsplit_uw_fieldsplit_w_ksp_type": "preonly", "fieldsplit_uw_fieldsplit_w_pc_type": "jacobi",
+    "fieldsplit_dual_ksp_type": "preonly", "fieldsplit_dual_pc_type": "bjacobi",
+    "fieldsplit_dual_sub_pc_type": "ilu",
+}
 
 
 @dataclass
@@ -60,6 +78,7 @@ class BlockSystem:
         self.bcs = bcs
         self.constraint = constraint
         self.linear = linear and constraint is None    # contact makes any scene nonlinear (active set)
+        self.iterative = (options or {}).get("linear_solver") == "iterative"
         self.A00 = create_matrix_block(self.J)
         self.b_bulk = create_vector_block(self.F)
         self.x_bulk = self.b_bulk.duplicate()
@@ -79,6 +98,15 @@ class BlockSystem:
         if constraint is not None:
             sizes.append(constraint.n_local)
         self.block_ranges = list(zip(np.cumsum([0] + sizes[:-1]), np.cumsum(sizes)))
+        self.P = self.A
+        if self.iterative and constraint is not None:
+            # fieldsplit needs the Jacobian as one AIJ matrix (its splits cut through the bulk block): an empty
+            # one now (assembling the nest's blocks empty would lose their preallocation), filled from the nest
+            # by every Jacobian evaluation
+            self.P = PETSc.Mat().createAIJ((self.A.getSizes()), nnz=0, comm=self.A.getComm())
+            self.P.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, False)
+            self.P.assemble()
+        self._splits_set = False
         self.snes = self._make_snes(options or {})
 
     def _make_nest(self, con):
@@ -202,6 +230,8 @@ class BlockSystem:
         self.A00.assemble()
         self._assembled_key = self.matrix_key
         self.timers.add("assemble_jacobian", time.perf_counter() - t0)
+        if self.iterative and self.constraint is None and not self._splits_set:
+            self._set_up_fieldsplit()
         if self.constraint is not None:
             t1 = time.perf_counter()
             for M in (self.B, self.C, self.Z):
@@ -221,9 +251,13 @@ class BlockSystem:
             moved = moved is None or moved.shape != active.shape or bool(np.any(moved != active))
             moved = bool(self.A.getComm().tompi4py().allreduce(int(moved)))
             pc = self.snes.getKSP().getPC()
-            if nnz != getattr(self, "_nnz", None):
+            new_pattern = nnz != getattr(self, "_nnz", None)
+            if self.iterative:
+                self._copy_to_aij(new_pattern)
+            if new_pattern:
                 if getattr(self, "_nnz", None) is not None:
                     pc.reset()                       # new pattern: symbolic analysis and factorization
+                    self._splits_set = False         # (a reset fieldsplit forgets its index sets)
                 self._nnz = nnz
                 self._factored_active = active.copy()
             elif moved and not self._pc_reset:
@@ -232,9 +266,79 @@ class BlockSystem:
                 pc.setUp()                           # (linear-solve time, not contact time)
                 t1 = time.perf_counter()
                 self._factored_active = active.copy()
+            if self.iterative and not self._splits_set:
+                self.timers.add("contact", time.perf_counter() - t1)
+                self._set_up_fieldsplit()            # (linear-solve time)
+                t1 = time.perf_counter()
             # a reset PC is set up by the coming linear solve; from then on it can be refactored here
             self._pc_reset = False
             self.timers.add("contact", time.perf_counter() - t1)
+
+    # ---- the iterative option
+    def _copy_to_aij(self, new_pattern):
+        """The nest's values into the AIJ matrix P (kept as one object: the SNES and the PC hold it)."""
+        if not new_pattern:
+            self.A.convert("aij", out=self.P)
+            return
+        fresh = self.A.convert("aij", out=PETSc.Mat())
+        self.P.zeroEntries()
+        self.P.axpy(1.0, fresh, structure=PETSc.Mat.Structure.DIFFERENT_NONZERO_PATTERN)
+        self.P.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, False)
+        fresh.destroy()
+
+    def _field_sets(self):
+        """Index sets (global rows of P) of the splits: (u, W) and (p, multipliers); and, within the (u, W)
+        block's own numbering, u and W."""
+        comm = self.P.getComm()
+        r0 = self.P.getOwnershipRange()[0]
+        n_u, n_w = (f.x.petsc_vec.getLocalSize() for f in self.unknowns[:2])
+        n = self.P.getLocalSize()[0]
+
+        def rows(start, stop):
+            return PETSc.IS().createGeneral(np.arange(start, stop, dtype=PETSc.IntType), comm=comm)
+        uw_start = comm.tompi4py().exscan(n_u + n_w) or 0   # the (u, W) block's rows: ranks in order
+        return (rows(r0, r0 + n_u + n_w), rows(r0 + n_u + n_w, r0 + n),
+                rows(uw_start, uw_start + n_u), rows(uw_start + n_u, uw_start + n_u + n_w))
+
+    def _rigid_body_modes(self):
+        """The near-null space of elasticity (translations, rotations) on the owned u dofs, for GAMG."""
+        V = self.unknowns[0].function_space
+        gdim = V.mesh.geometry.dim
+        n = V.dofmap.index_map.size_local
+        X = V.tabulate_dof_coordinates()[:n, :gdim]
+        modes = [np.zeros((n, gdim)) for _ in range(3 if gdim == 2 else 6)]
+        for i in range(gdim):
+            modes[i][:, i] = 1.0
+        for k, (i, j) in enumerate([(0, 1)] if gdim == 2 else [(0, 1), (1, 2), (2, 0)]):
+            modes[gdim + k][:, i], modes[gdim + k][:, j] = -X[:, j], X[:, i]
+        comm = self.P.getComm()
+        mpi = comm.tompi4py()
+        basis = []                      # orthonormal (PETSc's null-space object expects it): Gram-Schmidt
+        for m in modes:
+            m = m.ravel()
+            for q in basis:
+                m = m - mpi.allreduce(float(q @ m)) * q
+            basis.append(m / np.sqrt(mpi.allreduce(float(m @ m))))
+        vecs = []
+        for m in basis:
+            v = PETSc.Vec().createMPI((n * gdim, PETSc.DECIDE), comm=comm)
+            v.getArray()[:] = m
+            vecs.append(v)
+        return PETSc.NullSpace().create(vectors=vecs, comm=comm)
+
+    def _set_up_fieldsplit(self):
+        """Define the splits and set the PC up, here: the inner (u | W) split can only be named after the outer
+        one has made its sub-solvers. Again after every PC reset (PCReset_FieldSplit destroys the splits)."""
+        ksp = self.snes.getKSP()
+        pc = ksp.getPC()
+        uw, dual, u, w = self._field_sets()
+        pc.setFieldSplitIS(("uw", uw), ("dual", dual))
+        ksp.setOperators(self.P, self.P)
+        pc.setUp()
+        inner = pc.getFieldSplitSubKSP()[0].getPC()
+        u.compose("nearnullspace", self._rigid_body_modes())
+        inner.setFieldSplitIS(("u", u), ("w", w))
+        self._splits_set = True
 
     # ---- SNES set-up
     def _make_snes(self, opts):
@@ -264,9 +368,13 @@ class BlockSystem:
             o[prefix + "ksp_rtol"] = 1e-12
             o[prefix + "ksp_atol"] = 1e-50
             o[prefix + "ksp_max_it"] = 100
-        o[prefix + "pc_type"] = "lu"
         solver = LINEAR_SOLVERS[opts.get("linear_solver", "mumps")]
-        o[prefix + "pc_factor_mat_solver_type"] = solver
+        if solver is None:
+            for name, value in ITERATIVE_OPTIONS.items():
+                o[prefix + name] = value
+        else:
+            o[prefix + "pc_type"] = "lu"
+            o[prefix + "pc_factor_mat_solver_type"] = solver
         if solver == "mumps":
             o[prefix + "mat_mumps_icntl_14"] = 100   # workspace headroom (percent)
             o[prefix + "mat_mumps_icntl_24"] = 1     # detect null pivots instead of failing
@@ -275,7 +383,7 @@ class BlockSystem:
             o[prefix + name] = value
         snes.setFromOptions()
         snes.setFunction(self.residual, self.b)
-        snes.setJacobian(self.jacobian, self.A, self.A)
+        snes.setJacobian(self.jacobian, self.P, self.P)
         snes.setMonitor(lambda s, it, norm: self.norms.append(norm))
         if not self.linear:
             snes.setConvergenceTest(self._converged)
@@ -321,6 +429,8 @@ class BlockSystem:
             reason = -100   # a PETSc failure inside the solve, e.g. a factorization on NaNs
         newton = time.perf_counter() - t0
         self.timers.add("newton", newton)
+        self.timers.counts["krylov_iterations"] = (self.timers.counts.get("krylov_iterations", 0)
+                                                   + self.snes.getLinearSolveIterations())
         assembly = self.timers.assemble_residual + self.timers.assemble_jacobian + self.timers.contact - assembly0
         self.timers.add("linear_solve", newton - assembly)   # factorizations, triangular solves, SNES
         ok = reason > 0
@@ -330,6 +440,7 @@ class BlockSystem:
             # a failed factorization leaves the PC failed: start the retried (shorter) step from a clean LU
             self.snes.getKSP().getPC().reset()
             self._pc_reset = True
+            self._splits_set = False
         return ok, self.snes.getIterationNumber(), list(self.norms), reason
 
     def destroy(self):
