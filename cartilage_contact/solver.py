@@ -349,8 +349,10 @@ class BlockSystem:
         snes.setOptionsPrefix(prefix)
         self.A.setOptionsPrefix(prefix)   # MUMPS reads its mat_mumps_* options through the matrix prefix
         o = PETSc.Options()
-        o[prefix + "snes_type"] = "ksponly" if self.linear else "newtonls"
-        if not self.linear:
+        # one linear solve a step only when it is exact (LU); an iterative solve is checked by the Newton test
+        one_solve = self.linear and not self.iterative
+        o[prefix + "snes_type"] = "ksponly" if one_solve else "newtonls"
+        if not one_solve:
             o[prefix + "snes_linesearch_type"] = opts.get("linesearch", "basic")
         o[prefix + "snes_rtol"] = opts.get("rtol", 1e-9)
         o[prefix + "snes_atol"] = opts.get("atol", 1e-12)
@@ -385,7 +387,7 @@ class BlockSystem:
         snes.setFunction(self.residual, self.b)
         snes.setJacobian(self.jacobian, self.P, self.P)
         snes.setMonitor(lambda s, it, norm: self.norms.append(norm))
-        if not self.linear:
+        if not one_solve:
             snes.setConvergenceTest(self._converged)
         return snes
 
