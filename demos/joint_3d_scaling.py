@@ -1,12 +1,14 @@
-"""One Newton iteration of the 3D joint (demos/joint_3d.toml) at a chosen size, split by phase: the strong
-scaling measurement of the README.
+"""Newton iterations of the first load step of the 3D joint (demos/joint_3d.toml) at a chosen size, split by
+phase: the strong-scaling and size measurements of the README.
 
-    scripts/cc-env python3 demos/joint_3d_scaling.py 66 33            # 207,180 dofs, serial (~7 min, 5.5 GB)
+    scripts/cc-env python3 demos/joint_3d_scaling.py 66 33            # 207,180 dofs, one iteration (~7 min, 5.5 GB)
     scripts/cc-env mpirun -n 2 python3 demos/joint_3d_scaling.py 66 33
+    scripts/cc-env python3 demos/joint_3d_scaling.py 66 33 25 iterative   # the whole step, iterative solver
 
 Arguments: cells per side of the plateau (lower_cells = [n, n, 4]) and of the condyle (upper_cells =
-[m, 4, 2]); optional Newton iterations (default 1). Prints JSON (rank 0): dofs, wall time per phase (max over
-ranks), the contact's time per rank, peak RSS per rank (MB).
+[m, 4, 2]); optional Newton iterations (default 1; 25 runs the step to convergence) and linear solver
+(default mumps; "iterative"). Prints JSON (rank 0): dofs, Newton and Krylov iterations, wall time per phase
+(max over ranks), the contact's time per rank, peak RSS per rank (MB).
 """
 
 import json
@@ -22,12 +24,12 @@ from cartilage_contact.solver import Timers
 from cartilage_contact.sweep import set_key
 
 
-def main(n_lower, n_upper, iterations=1, comm=MPI.COMM_WORLD):
+def main(n_lower, n_upper, iterations=1, solver="mumps", comm=MPI.COMM_WORLD):
     import os
 
     data = scenes.load(os.path.join(os.path.dirname(os.path.abspath(__file__)), "joint_3d.toml"))
     for key, value in (("mesh.lower_cells", [n_lower, n_lower, 4]), ("mesh.upper_cells", [n_upper, 4, 2]),
-                       ("solver.max_it", iterations), ("output.fields", False)):
+                       ("solver.max_it", iterations), ("output.fields", False), ("solver.linear_solver", solver)):
         set_key(data, key, value)
     sc = scenes.validate(data)
     timers = Timers()
@@ -51,20 +53,21 @@ def main(n_lower, n_upper, iterations=1, comm=MPI.COMM_WORLD):
     solve = time.perf_counter() - t1
     rss = comm.gather(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)
     phases = timers.as_dict()
-    phases.pop("counts")
+    krylov = phases.pop("counts").get("krylov_iterations", 0)
     phases = {k: comm.allreduce(v, op=MPI.MAX) for k, v in phases.items()}
     phases["contact_search"] = comm.allreduce(search[0], op=MPI.MAX)
     contact_per_rank = comm.gather(timers.contact)
     if comm.rank == 0:
-        print(json.dumps({"ranks": comm.size, "dofs": sum(model.num_dofs().values()),
+        print(json.dumps({"ranks": comm.size, "solver": solver, "dofs": sum(model.num_dofs().values()),
                           "slave_nodes": len(con.slave.X), "master_nodes": len(con.master.X),
-                          "newton_iterations": its, "build_s": build, "solve_s": solve,
+                          "newton_iterations": its, "converged": bool(ok), "krylov_iterations": krylov,
+                          "build_s": build, "solve_s": solve,
                           "per_iteration_s": solve / max(its, 1), "phases_s": phases,
                           "contact_s_per_rank": contact_per_rank, "peak_rss_MB_per_rank": rss}, indent=1))
 
 
 if __name__ == "__main__":
-    args = [int(a) for a in sys.argv[1:]]
+    args = sys.argv[1:]
     if len(args) < 2:
         raise SystemExit(__doc__)
-    main(*args)
+    main(*[int(a) for a in args[:3]], *args[3:4])
