@@ -442,6 +442,13 @@ class BlockSystem:
         assembly = self.timers.assemble_residual + self.timers.assemble_jacobian + self.timers.contact - assembly0
         self.timers.add("linear_solve", newton - assembly)   # factorizations, triangular solves, SNES
         ok = reason > 0
+        if reason == PETSc.SNES.ConvergedReason.DIVERGED_LINEAR_SOLVE and self.iterative:
+            ksp = self.snes.getKSP()
+            reason = (f"the iterative linear solver did not converge (KSP reason {ksp.getConvergedReason()} after "
+                      f"{ksp.getIterationNumber()} iterations); it needs every body held apart from contact "
+                      "(a body carried by one or two contact nodes, e.g. at first touch under load control, "
+                      "slows it most): use solver.linear_solver = 'mumps' if memory allows, or start the scene in "
+                      "contact or displacement-controlled")
         if ok:
             self._scatter_to_functions(self.x)
         else:

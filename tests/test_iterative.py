@@ -95,3 +95,15 @@ def test_iterative_serial_and_two_ranks_agree(tmp_path):
     rows1, rows2 = histories_on_1_and_2_ranks(text, tmp_path)
     assert len(rows1) >= 11
     assert_histories_agree(rows1, rows2, JOINT_KEYS[:4], 1e-8)
+
+
+def test_iterative_failure_is_named():
+    """A Krylov solve that cannot converge (capped at 2 iterations) fails the step with a message naming
+    the linear solver and what to do, not a bare SNES reason."""
+    sc = joint_3d_coarse(**{"solver.linear_solver": "iterative", "output.fields": False,
+                            "solver.petsc_options": ["ksp_max_it=2"], "solver.max_cutbacks": 1,
+                            "time.segments": [{"end": 0.01, "steps": 2}]})
+    res = run(sc, log=lambda *a: None)
+    assert res.summary["status"] == "failed"
+    assert "the iterative linear solver did not converge (KSP reason -3 after 2 iterations)" in res.summary["message"]
+    assert "solver.linear_solver = 'mumps'" in res.summary["message"]
