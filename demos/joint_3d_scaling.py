@@ -3,11 +3,12 @@ phase: the strong-scaling and size measurements of the README.
 
     scripts/cc-env python3 demos/joint_3d_scaling.py 66 33            # 207,180 dofs, one iteration (~7 min, 5.5 GB)
     scripts/cc-env mpirun -n 2 python3 demos/joint_3d_scaling.py 66 33
-    scripts/cc-env python3 demos/joint_3d_scaling.py 66 33 25 iterative   # the whole step, iterative solver
+    scripts/cc-env python3 demos/joint_3d_scaling.py 66 34 25 iterative displacement   # whole step, iterative
 
 Arguments: cells per side of the plateau (lower_cells = [n, n, 4]) and of the condyle (upper_cells =
-[m, 4, 2]); optional Newton iterations (default 1; 25 runs the step to convergence) and linear solver
-(default mumps; "iterative"). Prints JSON (rank 0): dofs, Newton and Krylov iterations, wall time per phase
+[m, 4, 2]); optional Newton iterations (default 1; 25 runs the step to convergence), linear solver
+(default mumps; "iterative") and control: "load" (default: the demo's 5 N ramp) or "displacement" (the
+bone's top pushed down 0.1 mm over the same ramp, an indentation test; the first step is 2.5 um). Prints JSON (rank 0): dofs, Newton and Krylov iterations, wall time per phase
 (max over ranks), the contact's time per rank, peak RSS per rank (MB).
 """
 
@@ -24,13 +25,19 @@ from cartilage_contact.solver import Timers
 from cartilage_contact.sweep import set_key
 
 
-def main(n_lower, n_upper, iterations=1, solver="mumps", comm=MPI.COMM_WORLD):
+def main(n_lower, n_upper, iterations=1, solver="mumps", control="load", comm=MPI.COMM_WORLD):
     import os
 
     data = scenes.load(os.path.join(os.path.dirname(os.path.abspath(__file__)), "joint_3d.toml"))
     for key, value in (("mesh.lower_cells", [n_lower, n_lower, 4]), ("mesh.upper_cells", [n_upper, 4, 2]),
                        ("solver.max_it", iterations), ("output.fields", False), ("solver.linear_solver", solver)):
         set_key(data, key, value)
+    if control == "displacement":
+        for b in data["boundary"]:
+            if b["name"] == "upper_top":
+                b.update(type="displacement", value=[0.0, 0.0, -0.1])
+    elif control != "load":
+        raise SystemExit(f"control must be 'load' or 'displacement', not {control!r}")
     sc = scenes.validate(data)
     timers = Timers()
     t0 = time.perf_counter()
@@ -58,7 +65,7 @@ def main(n_lower, n_upper, iterations=1, solver="mumps", comm=MPI.COMM_WORLD):
     phases["contact_search"] = comm.allreduce(search[0], op=MPI.MAX)
     contact_per_rank = comm.gather(timers.contact)
     if comm.rank == 0:
-        print(json.dumps({"ranks": comm.size, "solver": solver, "dofs": sum(model.num_dofs().values()),
+        print(json.dumps({"ranks": comm.size, "solver": solver, "control": control, "dofs": sum(model.num_dofs().values()),
                           "slave_nodes": len(con.slave.X), "master_nodes": len(con.master.X),
                           "newton_iterations": its, "converged": bool(ok), "krylov_iterations": krylov,
                           "build_s": build, "solve_s": solve,
@@ -70,4 +77,4 @@ if __name__ == "__main__":
     args = sys.argv[1:]
     if len(args) < 2:
         raise SystemExit(__doc__)
-    main(*[int(a) for a in args[:3]], *args[3:4])
+    main(*[int(a) for a in args[:3]], *args[3:5])
