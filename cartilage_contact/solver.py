@@ -389,6 +389,11 @@ class BlockSystem:
         for item in opts.get("petsc_options", []):   # the scene's own options override the defaults
             name, value = item.split("=", 1)
             o[prefix + name] = value
+        u_pc = prefix + "fieldsplit_uw_fieldsplit_u_pc_type"
+        if solver is None and o.getString(u_pc, "gamg") != "gamg":
+            for name in ITERATIVE_OPTIONS:           # GAMG's own settings would be left unused (and reported)
+                if name.startswith("fieldsplit_uw_fieldsplit_u_mg_"):
+                    o.delValue(prefix + name)
         snes.setFromOptions()
         snes.setFunction(self.residual, self.b)
         snes.setJacobian(self.jacobian, self.P, self.P)
