@@ -449,7 +449,7 @@ SCHEMA = Table(doc="the top level of a scene file",
         "petsc_options": Key("string[]", "extra PETSc options for the Newton solver and its linear solver, "
                              "\"name=value\" each, without the leading dash (e.g. \"ksp_type=gmres\", "
                              "\"pc_type=bjacobi\", \"ksp_monitor=\"); applied after the defaults, so they override "
-                             "the direct solver", default=[], check="name=value"),
+                             "them (the direct or the iterative solver)", default=[], check="name=value"),
     }),
     "output": Table(doc="what a run writes", rules=(_rule_unique_outputs,), keys={
         "boundaries": Key("string[]", "facet groups tracked in history.csv (mean displacement, reaction force)",

@@ -60,7 +60,10 @@ class Timers:
 
     def add(self, phase, seconds):
         setattr(self, phase, getattr(self, phase) + seconds)
-        self.counts[phase] = self.counts.get(phase, 0) + 1
+        self.count(phase)
+
+    def count(self, name, n=1):
+        self.counts[name] = self.counts.get(name, 0) + n
 
     def as_dict(self):
         keys = ("jit", "assemble_residual", "assemble_jacobian", "contact", "linear_solve", "newton", "output")
@@ -112,7 +115,8 @@ class BlockSystem:
             self.P = PETSc.Mat().createAIJ((self.A.getSizes()), nnz=0, comm=self.A.getComm())
             self.P.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, False)
             self.P.assemble()
-        self._splits_set = False
+        self._splits_set = False     # the fieldsplit's index sets are set (PETSc's reset destroys them)
+        self._splits = None
         self.snes = self._make_snes(options or {})
 
     def _make_nest(self, con):
@@ -228,16 +232,18 @@ class BlockSystem:
         self.timers.add("contact", time.perf_counter() - t1)
 
     def jacobian(self, snes, x, A, P):
-        if self.linear and self.matrix_key == self._assembled_key:
-            return  # unchanged matrix: PETSc keeps the factorization
+        if not (self.linear and self.matrix_key == self._assembled_key):   # else PETSc keeps the factors
+            self._assemble_jacobian()
+        if self.iterative and not self._splits_set:
+            self._set_up_fieldsplit()        # after a PC reset too (linear-solve time: outside the timers)
+
+    def _assemble_jacobian(self):
         t0 = time.perf_counter()
         self.A00.zeroEntries()
         assemble_matrix_block(self.A00, self.J, bcs=self.bcs, diagonal=1.0)
         self.A00.assemble()
         self._assembled_key = self.matrix_key
         self.timers.add("assemble_jacobian", time.perf_counter() - t0)
-        if self.iterative and self.constraint is None and not self._splits_set:
-            self._set_up_fieldsplit()
         if self.constraint is not None:
             t1 = time.perf_counter()
             for M in (self.B, self.C, self.Z):
@@ -272,10 +278,6 @@ class BlockSystem:
                 pc.setUp()                           # (linear-solve time, not contact time)
                 t1 = time.perf_counter()
                 self._factored_active = active.copy()
-            if self.iterative and not self._splits_set:
-                self.timers.add("contact", time.perf_counter() - t1)
-                self._set_up_fieldsplit()            # (linear-solve time)
-                t1 = time.perf_counter()
             # a reset PC is set up by the coming linear solve; from then on it can be refactored here
             self._pc_reset = False
             self.timers.add("contact", time.perf_counter() - t1)
@@ -337,13 +339,14 @@ class BlockSystem:
         one has made its sub-solvers. Again after every PC reset (PCReset_FieldSplit destroys the splits)."""
         ksp = self.snes.getKSP()
         pc = ksp.getPC()
-        uw, dual, u, w = self._field_sets()
+        if self._splits is None:             # fixed layout and reference coordinates: made once
+            self._splits = self._field_sets()
+            self._splits[2].compose("nearnullspace", self._rigid_body_modes())
+        uw, dual, u, w = self._splits
         pc.setFieldSplitIS(("uw", uw), ("dual", dual))
         ksp.setOperators(self.P, self.P)
         pc.setUp()
-        inner = pc.getFieldSplitSubKSP()[0].getPC()
-        u.compose("nearnullspace", self._rigid_body_modes())
-        inner.setFieldSplitIS(("u", u), ("w", w))
+        pc.getFieldSplitSubKSP()[0].getPC().setFieldSplitIS(("u", u), ("w", w))
         self._splits_set = True
 
     # ---- SNES set-up
@@ -442,8 +445,7 @@ class BlockSystem:
             reason = -100   # a PETSc failure inside the solve, e.g. a factorization on NaNs
         newton = time.perf_counter() - t0
         self.timers.add("newton", newton)
-        self.timers.counts["krylov_iterations"] = (self.timers.counts.get("krylov_iterations", 0)
-                                                   + self.snes.getLinearSolveIterations())
+        self.timers.count("krylov_iterations", self.snes.getLinearSolveIterations())
         assembly = self.timers.assemble_residual + self.timers.assemble_jacobian + self.timers.contact - assembly0
         self.timers.add("linear_solve", newton - assembly)   # factorizations, triangular solves, SNES
         ok = reason > 0

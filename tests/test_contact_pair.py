@@ -22,12 +22,18 @@ def patch_scene(method="proposed", lower_nx=5, upper_nx=7, upper_E=1.0, **change
                          **changes)
 
 
-def final_profile(sc):
+def final_report(sc):
+    """The run of sc (completed) and its contact report at the last step."""
     out = {}
     res = run(sc, on_step=lambda m, t, row: out.update(rep=m.contact.report(m.system.z_full())),
               log=lambda *a: None)
     assert res.summary["status"] == "completed", res.summary["message"]
-    return res, out["rep"]["profile"]
+    return res, out["rep"]
+
+
+def final_profile(sc):
+    res, rep = final_report(sc)
+    return res, rep["profile"]
 
 
 MESHES = [(5, 7, 1.0), (7, 5, 1.0), (4, 9, 1.0), (10, 3, 1.0), (5, 7, 10.0)]

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from conftest import TOP, assert_histories_agree, changed_scene, histories_on_1_and_2_ranks
-from test_contact_pair import assert_pair_tangent
+from test_contact_pair import assert_pair_tangent, final_report
 
 from cartilage_contact import contact_geometry as cg, pair_kernels as pk
 from cartilage_contact.run import run
@@ -21,14 +21,6 @@ def patch_3d(method="proposed", lower=4, upper=5, upper_E=1.0, nz=2, **changes):
                                              "mesh.upper_cells": [upper, upper, nz],
                                              "contact[0].method": method, "bodies.upper.solid.E": upper_E},
                          **changes)
-
-
-def final_report(sc):
-    out = {}
-    res = run(sc, on_step=lambda m, t, row: out.update(rep=m.contact.report(m.system.z_full())),
-              log=lambda *a: None)
-    assert res.summary["status"] == "completed", res.summary["message"]
-    return res, out["rep"]
 
 
 @pytest.mark.parametrize("lower,upper,upper_E", [(4, 5, 1.0), (5, 4, 1.0), (3, 7, 1.0), (4, 5, 10.0)])
